@@ -1,0 +1,107 @@
+"""A spec's whole rolling system: every finger/object contact, stacked (THEORY §3)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy
+
+from ..geometry import DomainCondition, SurfaceForms, build_surface, surface_forms
+from ..geometry.surface import substitute_abstract
+from ..spec.expressions import symbol
+from .models import INPUT_CONVENTIONS
+from .montana import Contact, contact_equations
+
+
+@dataclass(frozen=True)
+class ControlSystem:
+    """The driftless control-affine system ``ẋ = G(x) u`` of a spec.
+
+    Attributes:
+        name: the spec's name.
+        states: state symbols; per finger, in order: finger chart coordinates, object chart
+            coordinates, ψ.
+        inputs: input names; per finger: ω_x, ω_y (then ω_z, v_x, v_y where present).
+        params: parameter symbol → default value, in spec order.
+        fields: ``G``, an n×m sympy Matrix whose columns are the vector fields g_i.
+        forms: surface label (``object``, ``finger f``) → its SurfaceForms.
+        domain: conditions that must stay positive (chart poles, curvature sums, ...).
+        contacts: the per-finger slices.
+        abstract: ``(ρ(v), value)`` pairs: radius functions that ``fields``, ``forms`` and
+            ``domain`` keep abstract (see :meth:`concrete`).
+    """
+
+    name: str
+    states: tuple[sympy.Symbol, ...]
+    inputs: tuple[str, ...]
+    params: dict
+    fields: sympy.Matrix
+    forms: dict
+    domain: tuple[DomainCondition, ...]
+    contacts: tuple[Contact, ...] = field(default=())
+    convention: str = "finger_relative_to_object"
+    abstract: tuple = ()
+
+    def concrete(self, expr):
+        """``expr`` (a sympy Expr or Matrix) with every abstract function substituted."""
+        if isinstance(expr, sympy.MatrixBase):
+            return expr.applyfunc(self.concrete)
+        return substitute_abstract(expr, self.abstract)
+
+    @property
+    def n(self) -> int:
+        return len(self.states)
+
+    @property
+    def m(self) -> int:
+        return len(self.inputs)
+
+
+def build_system(spec, progress=None) -> ControlSystem:
+    """Derive the rolling system of ``spec`` (a :class:`gen.spec.Spec`).
+
+    ``progress`` is an optional callable taking a message string (the CLI prints them).
+    """
+    say = progress or (lambda message: None)
+    single = len(spec.fingers) == 1
+    sign = INPUT_CONVENTIONS[spec.inputs]
+    forms: dict[str, SurfaceForms] = {}
+    contacts: list[Contact] = []
+    domain: list[DomainCondition] = []
+    abstract: tuple = ()
+    for finger in spec.fingers:
+        tag = "" if single else f"_{finger.name}"
+        say(f"deriving forms of finger {finger.name} ({finger.surface.kind})")
+        f_forms = surface_forms(build_surface(finger.surface, finger.name, f"finger {finger.name}"))
+        o_label = "object" if single else f"object at {finger.name}"
+        say(f"deriving forms of the {o_label} ({spec.object.kind})")
+        o_forms = surface_forms(build_surface(spec.object, "o" + tag, o_label))
+        psi = symbol("psi" + tag)
+        say(f"contact equations for finger {finger.name} ({finger.contact})")
+        contact = contact_equations(finger.name, f_forms, o_forms, psi, finger.contact,
+                                    finger.sliding, sign)
+        forms[f"finger {finger.name}"] = f_forms
+        forms[o_label] = o_forms
+        contacts.append(contact)
+        domain += f_forms.surface.domain + o_forms.surface.domain + contact.domain
+        abstract += f_forms.surface.abstract + o_forms.surface.abstract
+
+    states = sum((c.states for c in contacts), ())
+    inputs = tuple(name if single else f"{name}_{c.finger}" for c in contacts for name in c.inputs)
+    fields = sympy.zeros(len(states), len(inputs))
+    row = col = 0
+    for c in contacts:
+        fields[row:row + 5, col:col + len(c.inputs)] = c.fields
+        row, col = row + 5, col + len(c.inputs)
+    params = {symbol(k): v for k, v in spec.parameters.items()}
+    return ControlSystem(spec.name, states, inputs, params, fields, forms, _unique(domain),
+                         tuple(contacts), spec.inputs, abstract)
+
+
+def _unique(conditions):
+    seen, out = set(), []
+    for d in conditions:
+        if (d.expr, d.description) not in seen:
+            seen.add((d.expr, d.description))
+            out.append(d)
+    return tuple(out)

@@ -1,0 +1,6 @@
+"""Emitters: kernel IR → source files (printing, one CSE per kernel, templates, atomic writes)."""
+
+from .render import BACKENDS, render_module
+from .write import write_tree_atomic
+
+__all__ = ["BACKENDS", "render_module", "write_tree_atomic"]

@@ -1,0 +1,60 @@
+"""Expression printers for each backend (one place that knows each backend's spelling)."""
+
+from __future__ import annotations
+
+import keyword
+
+import sympy
+from sympy.printing.numpy import NumPyPrinter
+from sympy.printing.pycode import PythonCodePrinter
+
+# Names the templates use; a spec symbol with one of these names is printed with a
+# trailing underscore so it can never shadow them.
+RESERVED = {"np", "ca", "x", "u", "p", "out", "check", "tol", "batch", "math"}
+
+
+def local_name(symbol: sympy.Symbol) -> str:
+    name = symbol.name
+    if name in RESERVED or keyword.iskeyword(name) or (name.startswith("_") and not name.startswith(("_t", "_C"))):
+        return name + "_"
+    return name
+
+
+class _Names:
+    def _print_Symbol(self, expr):
+        return local_name(expr)
+
+
+class NumpyExprPrinter(_Names, NumPyPrinter):
+    """numpy spelling: ``np.sin``; reciprocal powers as divisions."""
+
+    def __init__(self):
+        super().__init__({"fully_qualified_modules": True, "allow_unknown_functions": False})
+
+    def _print_Pow(self, expr, rational=False):
+        if expr.exp == -1:
+            return f"1/{self.parenthesize(expr.base, 1000)}"
+        if expr.exp.is_Integer and expr.exp > 0:
+            return f"{self.parenthesize(expr.base, 1000)}**{int(expr.exp)}"
+        return super()._print_Pow(expr, rational=rational)
+
+    def doprint(self, expr, assign_to=None):
+        return super().doprint(expr, assign_to).replace("numpy.", "np.")
+
+
+class CasadiExprPrinter(_Names, PythonCodePrinter):
+    """CasADi spelling: ``ca.sin`` on SX symbols."""
+
+    def __init__(self):
+        super().__init__({"fully_qualified_modules": True})
+
+    def _print_Pow(self, expr, rational=False):
+        if expr.exp == -1:
+            return f"1/{self.parenthesize(expr.base, 1000)}"
+        return super()._print_Pow(expr, rational=rational)
+
+    def doprint(self, expr, assign_to=None):
+        return super().doprint(expr, assign_to).replace("math.", "ca.")
+
+
+PRINTERS = {"numpy": NumpyExprPrinter, "casadi": CasadiExprPrinter}

@@ -1,0 +1,85 @@
+"""Gauss frame and Montana's metric, curvature and torsion forms (THEORY §2).
+
+The general (Gram–Schmidt) construction is used for every chart; it reduces to the
+orthogonal-chart formulas of the seeds when ``c_a · c_b = 0``:
+
+    x = c_a/|c_a|,   y = w/|w| with w = c_b − (x·c_b) x,   N = x × y
+    M = [x y]ᵀ [c_a c_b] = [[|c_a|, x·c_b], [0, |w|]]
+    K = [x y]ᵀ [N_a N_b] M⁻¹
+    T = yᵀ [x_a x_b] M⁻¹
+
+Two identities keep the expressions small without any global ``simplify``:
+
+* Weingarten: since [c_a c_b] = [x y] M, ``K = −M⁻ᵀ II M⁻¹`` with the second fundamental
+  form ``II_ij = c_ij · N``;
+* ``y ⟂ c_a`` gives ``yᵀ x_a = yᵀ c_aa / |c_a|`` and ``yᵀ x_b = yᵀ c_ab / |c_a|``.
+
+Tests check the results against finite differences of the definitions above.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy
+
+from .surface import Surface
+from .tidy import positive_sqrt, tidy, tidy_matrix
+
+
+@dataclass(frozen=True)
+class SurfaceForms:
+    """Frame and forms of one surface; every entry is a sympy expression in its chart."""
+
+    surface: Surface
+    frame_x: sympy.Matrix  # 3×1
+    frame_y: sympy.Matrix  # 3×1
+    normal: sympy.Matrix  # 3×1, outward
+    metric_form: sympy.Matrix  # 2×2, upper triangular
+    curvature_form: sympy.Matrix  # 2×2, symmetric
+    torsion_form: sympy.Matrix  # 1×2
+
+    def concrete(self) -> "SurfaceForms":
+        """The same forms with the surface's abstract radius functions substituted."""
+        sub = self.surface.concretize
+        return SurfaceForms(self.surface, *(m.applyfunc(sub) for m in (
+            self.frame_x, self.frame_y, self.normal, self.metric_form,
+            self.curvature_form, self.torsion_form)))
+
+    def matrices(self) -> dict:
+        """Name → matrix, for the kernels that expose the frame and forms."""
+        return {"frame": sympy.Matrix.hstack(self.frame_x, self.frame_y, self.normal),
+                "metric_form": self.metric_form, "curvature_form": self.curvature_form,
+                "torsion_form": self.torsion_form}
+
+
+def _inverse_upper_2x2(m: sympy.Matrix) -> sympy.Matrix:
+    a, b, d = m[0, 0], m[0, 1], m[1, 1]
+    return sympy.Matrix([[1 / a, -b / (a * d)], [0, 1 / d]])
+
+
+def surface_forms(surface: Surface) -> SurfaceForms:
+    """Derive the Gauss frame and the three forms of ``surface``.
+
+    The result may still contain the surface's abstract radius function (e.g. ``ρ(v)``);
+    call :meth:`SurfaceForms.concrete` for expressions in the chart coordinates only.
+    """
+    a, b = surface.coordinates
+    c = surface.position
+    pos = surface.positive
+    c_a, c_b = c.diff(a), c.diff(b)
+    norm_a = positive_sqrt(tidy(c_a.dot(c_a)), pos)
+    x = tidy_matrix(c_a / norm_a)
+    x_dot_cb = tidy(c_a.dot(c_b) / norm_a)
+    w = c_b - x_dot_cb * x
+    norm_w = positive_sqrt(tidy(c_b.dot(c_b) - x_dot_cb**2), pos)
+    y = tidy_matrix(w / norm_w)
+    normal = tidy_matrix(c_a.cross(c_b) / (norm_a * norm_w))
+    metric = sympy.Matrix([[norm_a, x_dot_cb], [0, norm_w]])
+    metric_inv = _inverse_upper_2x2(metric)
+    c_aa, c_ab, c_bb = c_a.diff(a), c_a.diff(b), c_b.diff(b)
+    second = sympy.Matrix([[c_aa.dot(normal), c_ab.dot(normal)],
+                           [c_ab.dot(normal), c_bb.dot(normal)]]).applyfunc(tidy)
+    curvature = tidy_matrix(-metric_inv.T * second * metric_inv)
+    torsion = tidy_matrix(sympy.Matrix([[y.dot(c_aa), y.dot(c_ab)]]) / norm_a * metric_inv)
+    return SurfaceForms(surface, x, y, normal, metric, curvature, torsion)

@@ -1,0 +1,64 @@
+"""The whole path for one spec: load → derive → kernel IR → rendered files.
+
+Functions here return text; writing is the separate, atomic step in ``gen.emit.write``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+
+from . import __version__
+from .assemble import system_module
+from .contact import build_system
+from .emit import BACKENDS, render_module
+from .ir import KernelModule
+from .spec import load_spec
+
+
+@dataclass(frozen=True)
+class GeneratedModule:
+    """The files of one spec, ready to be written under ``generated/<name>/``."""
+
+    name: str
+    files: dict  # relative file name → text
+    module: KernelModule
+
+
+def spec_hash(text: str) -> str:
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def build_module(spec, progress=None) -> KernelModule:
+    system = build_system(spec, progress)
+    return system_module(system, spec_hash(spec.source_text), spec.description or "")
+
+
+def manifest(module: KernelModule, backends, files) -> str:
+    data = {
+        "generator": "nhgen",
+        "generator_version": __version__,
+        "spec_name": module.name,
+        "spec_sha256": module.spec_hash,
+        "backends": list(backends),
+        "files": {name: hashlib.sha256(text.encode("utf-8")).hexdigest() for name, text in sorted(files.items())},
+        "state": list(module.state),
+        "inputs": list(module.inputs),
+        "params": module.params,
+        "kernels": [k.name for k in module.kernels],
+    }
+    return json.dumps(data, indent=2, sort_keys=False, ensure_ascii=False) + "\n"
+
+
+def generate(spec_path, backends=("numpy", "casadi"), progress=None) -> GeneratedModule:
+    """Load ``spec_path`` and render its modules for ``backends``."""
+    say = progress or (lambda message: None)
+    spec = load_spec(spec_path)
+    module = build_module(spec, progress)
+    files = {}
+    for backend in backends:
+        say(f"rendering {BACKENDS[backend]}")
+        files[BACKENDS[backend]] = render_module(module, backend)
+    files["manifest.json"] = manifest(module, backends, files)
+    return GeneratedModule(spec.name, files, module)
