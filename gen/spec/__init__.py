@@ -1,0 +1,12 @@
+"""The spec layer: YAML spec files -> validated, exact :class:`Spec` objects.
+
+``load_spec(path)`` reads a spec (format v1), ``parse_expression`` parses one
+math expression safely (never eval/sympify), ``symbol`` makes the real sympy
+symbols every module shares, and every problem is a :class:`SpecError`.
+"""
+
+from .errors import SpecError
+from .expressions import parse_expression, symbol
+from .schema import FingerSpec, Spec, SurfaceSpec, load_spec
+
+__all__ = ["load_spec", "Spec", "SurfaceSpec", "FingerSpec", "SpecError", "parse_expression", "symbol"]

@@ -1,0 +1,132 @@
+"""The validated spec (format v1) as frozen dataclasses, and :func:`load_spec`."""
+
+import os
+from dataclasses import dataclass, field
+
+import sympy
+
+from .errors import format_key_path
+from .expressions import symbol
+from .reader import Reader
+from .surfaces import read_surface
+from .yaml_loader import parse_yaml, read_text
+
+INPUT_MODES = ("finger_relative_to_object", "object_relative_to_finger")
+DEFAULT_INPUTS = "finger_relative_to_object"
+CONTACT_MODELS = ("rolling", "soft_finger")
+
+
+@dataclass(frozen=True)
+class SurfaceSpec:
+    """One body's surface.
+
+    ``shape`` holds exact sympy values per kind: scalar keys (radius, profile,
+    scale, ...) as expressions; list keys (semi_axes, c, interior_point) as
+    tuples; radial_harmonics ``coefficients`` as ``(l, s, f)`` sorted by (l, s)
+    and ``normalization`` as a str; parametric ``domain`` as coordinate ->
+    ``(lo, hi)`` in coordinate order.  ``line``/``key_path`` locate the mapping.
+    """
+
+    kind: str
+    coordinates: tuple[str, str]
+    shape: dict[str, object]
+    line: int | None
+    key_path: str
+
+
+@dataclass(frozen=True)
+class FingerSpec:
+    name: str
+    surface: SurfaceSpec
+    contact: str  # one of CONTACT_MODELS
+    sliding: bool  # add the sliding velocities v_x, v_y as input directions
+    line: int | None
+
+
+@dataclass(frozen=True)
+class Spec:
+    name: str
+    description: str
+    parameters: dict[str, float]  # default values, in written order
+    object: SurfaceSpec
+    fingers: tuple[FingerSpec, ...]
+    inputs: str  # one of INPUT_MODES
+    lie: dict | None  # raw ``lie:`` mapping, or None when absent
+    path: str
+    source_text: str = field(repr=False)
+
+    @property
+    def parameter_symbols(self) -> dict[str, sympy.Symbol]:
+        """Parameter name -> its symbol, in written order."""
+        return {name: symbol(name) for name in self.parameters}
+
+
+def load_spec(path) -> Spec:
+    """Read, validate and convert the spec file at ``path``; SpecError on any problem."""
+    file = os.fspath(path)
+    text = read_text(file)
+    data, lines = parse_yaml(text, file)
+    return _read_spec(Reader(file, lines), data, text)
+
+
+def _read_spec(reader: Reader, data: dict, text: str) -> Spec:
+    reader.check_keys(data, (), ("name", "object", "fingers"),
+                      ("description", "parameters", "inputs", "lie"), "a spec")
+    name = reader.identifier(data["name"], ("name",), "a spec name")
+    description = reader.string(data.get("description", ""), ("description",), "a text")
+    reader.parameters = _read_parameters(reader, data.get("parameters", {}))
+    obj = _read_surface_spec(reader, data["object"], ("object",), "the object")
+    fingers = _read_fingers(reader, data["fingers"])
+    inputs = reader.choice(data.get("inputs", DEFAULT_INPUTS), ("inputs",), INPUT_MODES)
+    lie = _read_lie(reader, data["lie"]) if "lie" in data else None
+    parameters = {key: float(sympy.N(value)) for key, value in reader.parameters.items()}
+    return Spec(name, description, parameters, obj, fingers, inputs, lie, reader.file, text)
+
+
+def _read_parameters(reader, value) -> dict[str, sympy.Expr]:
+    """Parameter name -> exact constant value, in written order."""
+    path = ("parameters",)
+    mapping = reader.mapping(value, path, "a mapping of parameter names to numbers, e.g. {r_o: 1.0}")
+    for name in mapping:
+        reader.identifier(name, path + (name,), "a parameter name", reserved=True)
+    return {name: reader.constant(v, path + (name,)) for name, v in mapping.items()}
+
+
+def _read_surface_spec(reader, value, path, where, required=(), optional=()) -> SurfaceSpec:
+    data = reader.mapping(value, path, f"{where}: a mapping with a 'surface' key")
+    kind, coordinates, shape = read_surface(reader, data, path, where, required, optional)
+    return SurfaceSpec(kind, coordinates, shape, reader.line(path), format_key_path(path))
+
+
+def _read_fingers(reader, value) -> tuple[FingerSpec, ...]:
+    path = ("fingers",)
+    expected = "a non-empty list of fingers"
+    items = reader.sequence(value, path, expected)
+    if not items:
+        raise reader.error(path, expected, "an empty list")
+    fingers, first_line = [], {}
+    for i, item in enumerate(items):
+        where = path + (i,)
+        surface = _read_surface_spec(reader, item, where, "a finger", ("name", "contact"), ("sliding",))
+        name = reader.identifier(item["name"], where + ("name",), "a finger name")
+        if name in first_line:
+            raise reader.error(where + ("name",), "a finger name not used by another finger",
+                               f"{name!r} again (first at line {first_line[name]})")
+        first_line[name] = reader.line(where + ("name",))
+        contact = reader.choice(item["contact"], where + ("contact",), CONTACT_MODELS)
+        sliding = reader.boolean(item.get("sliding", False), where + ("sliding",))
+        fingers.append(FingerSpec(name, surface, contact, sliding, reader.line(where)))
+    return tuple(fingers)
+
+
+def _read_lie(reader, value) -> dict:
+    """The raw ``lie:`` mapping, after checking the keys known so far."""
+    path = ("lie",)
+    lie = reader.mapping(value, path, "a mapping of Lie-bracket options, e.g. {depth: 3}")
+    if "depth" in lie:
+        reader.integer(lie["depth"], path + ("depth",), "a bracket depth", minimum=1)
+    if "basis" in lie:
+        items = reader.sequence(lie["basis"], path + ("basis",), "a list of strings")
+        for i, item in enumerate(items):
+            reader.string(item, path + ("basis", i), "a string")
+    return dict(lie)
