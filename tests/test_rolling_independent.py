@@ -21,7 +21,7 @@ CASES = {
     # name: (finger chart, object chart, initial η, sign of the inputs for the rigid motion)
     "sphere_on_sphere": (rigid.sphere(0.5), rigid.sphere(1.0), [0.3, -0.2, 0.1, 0.4, 0.7], -1),
     "sphere_on_plane": (rigid.plane(), rigid.sphere(1.0), [0.2, -0.3, 0.3, -0.5, 1.1], +1),
-    "ellipsoid_on_plane": (rigid.plane(), rigid.torus(1.0, 0.3), [0.0, 0.1, 0.4, 0.6, -0.8], +1),
+    "ellipsoid_on_plane": (rigid.plane(), rigid.ellipsoid(1.0, 0.8, 0.6), [0.0, 0.1, 0.4, 0.6, -0.8], +1),
     "torus_on_plane": (rigid.plane(), rigid.torus(1.0, 0.3), [0.1, 0.0, 0.3, 0.5, 0.4], +1),
     "harmonic_on_plane": (rigid.plane(), rigid.radial(rigid.seed000_radius), [0.0, 0.0, 0.4, 0.3, 0.2], +1),
 }
