@@ -8,6 +8,8 @@ import sympy
 
 from ..geometry import DomainCondition, SurfaceForms, build_surface, surface_forms
 from ..geometry.surface import substitute_abstract
+from ..geometry.orientation import chart_problem
+from ..spec import SpecError
 from ..spec.expressions import symbol
 from .models import INPUT_CONVENTIONS
 from .montana import Contact, contact_equations
@@ -69,13 +71,15 @@ def build_system(spec, progress=None) -> ControlSystem:
     contacts: list[Contact] = []
     domain: list[DomainCondition] = []
     abstract: tuple = ()
+    defaults = {symbol(k): sympy.Float(v) for k, v in spec.parameters.items()}
     for finger in spec.fingers:
         tag = "" if single else f"_{finger.name}"
         say(f"deriving forms of finger {finger.name} ({finger.surface.kind})")
-        f_forms = surface_forms(build_surface(finger.surface, finger.name, f"finger {finger.name}"))
+        f_surface = _checked_surface(spec, finger.surface, finger.name, f"finger {finger.name}", defaults)
+        f_forms = surface_forms(f_surface)
         o_label = "object" if single else f"object at {finger.name}"
         say(f"deriving forms of the {o_label} ({spec.object.kind})")
-        o_forms = surface_forms(build_surface(spec.object, "o" + tag, o_label))
+        o_forms = surface_forms(_checked_surface(spec, spec.object, "o" + tag, o_label, defaults))
         psi = symbol("psi" + tag)
         say(f"contact equations for finger {finger.name} ({finger.contact})")
         contact = contact_equations(finger.name, f_forms, o_forms, psi, finger.contact,
@@ -96,6 +100,20 @@ def build_system(spec, progress=None) -> ControlSystem:
     params = {symbol(k): v for k, v in spec.parameters.items()}
     return ControlSystem(spec.name, states, inputs, params, fields, forms, _unique(domain),
                          tuple(contacts), spec.inputs, abstract)
+
+
+def _checked_surface(spec, surface_spec, suffix, label, defaults):
+    """Build a chart and refuse it, with the spec's file and line, if it is degenerate or
+    its normal points inward at the spec's default parameters."""
+    surface = build_surface(surface_spec, suffix, label)
+    problem = chart_problem(surface, defaults, surface_spec.coordinates)
+    if problem:
+        raise SpecError(spec.path, surface_spec.line, surface_spec.key_path,
+                        "a regular, right-handed chart whose normal c_a × c_b points out of the body "
+                        "(THEORY §2)", f"{label}: {problem}",
+                        "swap the two coordinates (or negate one) so that c_a × c_b points outward; "
+                        "for a parametric surface check interior_point")
+    return surface
 
 
 def _unique(conditions):
