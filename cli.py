@@ -53,7 +53,9 @@ def cmd_generate(args) -> int:
         changed = 0
         for result in results:
             folder = out_root / result.name
-            on_disk = {p.name for p in folder.iterdir()} if folder.is_dir() else set()
+            # __pycache__ appears when the kernels are imported; it is not an output.
+            on_disk = ({p.name for p in folder.iterdir() if p.name != "__pycache__"}
+                       if folder.is_dir() else set())
             for name, text in sorted(result.files.items()):
                 path = folder / name
                 old = path.read_text(encoding="utf-8") if path.is_file() else ""
@@ -97,8 +99,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     g = sub.add_parser("generate", help="derive a spec and write its kernels",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
                        description="Derive each SPEC and write generated/<name>/{numpy_kernels.py, "
-                                   "casadi_kernels.py, manifest.json} atomically.")
+                                   "casadi_kernels.py, manifest.json} atomically.",
+                       epilog="examples:\n"
+                              "  nhgen generate examples/sphere_on_sphere.yaml\n"
+                              "  nhgen generate examples/*.yaml -o /tmp/kernels --backend numpy\n"
+                              "  nhgen generate examples/*.yaml --check   # CI: exit 1 if outputs are stale")
     g.add_argument("specs", nargs="+", metavar="SPEC", help="YAML spec file(s)")
     g.add_argument("-o", "--output", default="generated", metavar="DIR",
                    help="output root (default: generated/)")
@@ -110,6 +117,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.set_defaults(func=cmd_generate)
 
     d = sub.add_parser("describe", help="print a spec's states, inputs, forms and fields",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       epilog="examples:\n"
+                              "  nhgen describe examples/sphere_on_sphere.yaml\n"
+                              "  nhgen describe examples/harmonic_on_plane.yaml --latex",
                        description="Derive SPEC and print its state and input order, parameters, "
                                    "each surface's metric, curvature and torsion forms, and G(x).")
     d.add_argument("spec", metavar="SPEC")

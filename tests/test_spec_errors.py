@@ -290,7 +290,8 @@ def test_parametric_domain_errors(tmp_path):
     spec = GOOD.replace("{surface: sphere, radius: r_o}", """
       surface: parametric
       c: [u, v, "u*v"]
-      domain: {u: [0, 1], w: [0, 1]}""")
+      domain: {u: [0, 1], w: [0, 1]}
+      interior_point: [0, 0, -1]""")
     err = error_for(tmp_path, spec)
     assert (err.line, err.key_path, err.expected) == (6, "object.domain.w", "one of the keys u, v (in the domain)")
     err = error_for(tmp_path, spec.replace("w: [0, 1]", "v: [1, r_f]"))

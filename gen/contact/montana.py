@@ -20,6 +20,10 @@ from ..geometry.tidy import tidy
 from .models import input_names
 
 
+class DegenerateContact(ValueError):
+    """The curvature sum of a contact is identically singular (e.g. a cylinder on a plane)."""
+
+
 @dataclass(frozen=True)
 class Contact:
     """One contact's slice of the control-affine system.
@@ -65,6 +69,11 @@ def contact_equations(finger: str, finger_forms: SurfaceForms, object_forms: Sur
     K_o_rot = (R * K_o * R).applyfunc(tidy)
     curvature_sum = (K_f + K_o_rot).applyfunc(tidy)
     sum_inv, det = _inverse_2x2(curvature_sum)
+    if det == 0:
+        raise DegenerateContact(
+            f"contact {finger}: the curvature sum K_f + K̃_o is singular at every state "
+            f"({finger_forms.surface.kind} finger on a {object_forms.surface.kind} object), so "
+            "Montana's equations have no solution")
     rolling = sympy.Matrix([-omega_y, omega_x])
     M_f_inv, M_o_inv = M_f.inv(), M_o.inv()
 

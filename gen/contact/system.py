@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 
 import sympy
@@ -12,7 +14,7 @@ from ..geometry.orientation import chart_problem
 from ..spec import SpecError
 from ..spec.expressions import symbol
 from .models import INPUT_CONVENTIONS
-from .montana import Contact, contact_equations
+from .montana import Contact, DegenerateContact, contact_equations
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,11 @@ class ControlSystem:
     contacts: tuple[Contact, ...] = field(default=())
     convention: str = "finger_relative_to_object"
     abstract: tuple = ()
+    boxes: tuple = ()
+
+    def state_boxes(self) -> tuple:
+        """Per state, a ``(lo, hi)`` interval inside the chart's domain, for sample points."""
+        return self.boxes
 
     def concrete(self, expr):
         """``expr`` (a sympy Expr or Matrix) with every abstract function substituted."""
@@ -71,6 +78,7 @@ def build_system(spec, progress=None) -> ControlSystem:
     contacts: list[Contact] = []
     domain: list[DomainCondition] = []
     abstract: tuple = ()
+    boxes: tuple = ()
     defaults = {symbol(k): sympy.Float(v) for k, v in spec.parameters.items()}
     for finger in spec.fingers:
         tag = "" if single else f"_{finger.name}"
@@ -82,13 +90,20 @@ def build_system(spec, progress=None) -> ControlSystem:
         o_forms = surface_forms(_checked_surface(spec, spec.object, "o" + tag, o_label, defaults))
         psi = symbol("psi" + tag)
         say(f"contact equations for finger {finger.name} ({finger.contact})")
-        contact = contact_equations(finger.name, f_forms, o_forms, psi, finger.contact,
-                                    finger.sliding, sign)
+        try:
+            contact = contact_equations(finger.name, f_forms, o_forms, psi, finger.contact,
+                                        finger.sliding, sign)
+        except DegenerateContact as err:
+            raise SpecError(spec.path, finger.line, f"fingers[{spec.fingers.index(finger)}]",
+                            "a finger/object pair whose curvature sum K_f + K̃_o is invertible somewhere",
+                            str(err), "two bodies that are flat along a common direction (a cylinder "
+                            "on a plane) cannot roll in every direction; pick a curved finger") from None
         forms[f"finger {finger.name}"] = f_forms
         forms[o_label] = o_forms
         contacts.append(contact)
         domain += f_forms.surface.domain + o_forms.surface.domain + contact.domain
         abstract += f_forms.surface.abstract + o_forms.surface.abstract
+        boxes += _boxes(f_forms.surface, defaults) + _boxes(o_forms.surface, defaults) + ((-math.pi, math.pi),)
 
     states = sum((c.states for c in contacts), ())
     inputs = tuple(name if single else f"{name}_{c.finger}" for c in contacts for name in c.inputs)
@@ -99,7 +114,12 @@ def build_system(spec, progress=None) -> ControlSystem:
         row, col = row + 5, col + len(c.inputs)
     params = {symbol(k): v for k, v in spec.parameters.items()}
     return ControlSystem(spec.name, states, inputs, params, fields, forms, _unique(domain),
-                         tuple(contacts), spec.inputs, abstract)
+                         tuple(contacts), spec.inputs, abstract, boxes)
+
+
+def _boxes(surface, defaults):
+    return tuple((float(sympy.sympify(lo).xreplace(defaults)), float(sympy.sympify(hi).xreplace(defaults)))
+                 for lo, hi in surface.sample_box)
 
 
 def _checked_surface(spec, surface_spec, suffix, label, defaults):

@@ -18,6 +18,9 @@ def write_tree_atomic(target: Path, files: dict[str, str]) -> None:
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(staging, 0o777 & ~umask)  # mkdtemp makes 0700; outputs are ordinary folders
     try:
         for name, text in sorted(files.items()):
             path = staging / name

@@ -1,7 +1,7 @@
 """The surface catalogue: spec surface kinds → symbolic charts (THEORY §2).
 
 Each builder returns a :class:`Surface` whose chart is right-handed with an outward normal
-(checked again numerically by :func:`gen.geometry.orientation.check_orientation`).
+(checked again numerically by :func:`gen.geometry.orientation.chart_problem`).
 """
 
 from __future__ import annotations
@@ -106,8 +106,7 @@ def _parametric(a, b, shape, label):
         domain.append(DomainCondition(coord - lo, f"{label}: {coord} below its domain"))
         domain.append(DomainCondition(hi - coord, f"{label}: {coord} above its domain"))
         box.append((lo, hi))
-    interior = shape.get("interior_point")
-    outward = sympy.Matrix(list(interior)) if interior is not None else None
+    outward = sympy.Matrix(list(shape["interior_point"]))
     return Surface("parametric", label, (a, b), c, (), tuple(domain), outward, tuple(box))
 
 

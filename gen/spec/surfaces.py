@@ -155,10 +155,9 @@ def _parametric(reader, data, path, coordinates):
     items = reader.sequence(data["c"], where, "a list of 3 expressions [x, y, z] in the chart coordinates", 3)
     c = tuple(reader.expr(item, where + (i,), coordinates, scope=coordinates) for i, item in enumerate(items))
     shape = {"c": c, "domain": _domain(reader, data["domain"], path + ("domain",), coordinates)}
-    if "interior_point" in data:
-        where = path + ("interior_point",)
-        items = reader.sequence(data["interior_point"], where, "a list of 3 numbers [x, y, z]", 3)
-        shape["interior_point"] = tuple(reader.constant(item, where + (i,)) for i, item in enumerate(items))
+    where = path + ("interior_point",)
+    items = reader.sequence(data["interior_point"], where, "a list of 3 numbers [x, y, z]", 3)
+    shape["interior_point"] = tuple(reader.constant(item, where + (i,)) for i, item in enumerate(items))
     return shape
 
 
@@ -186,5 +185,6 @@ KINDS = {
     "torus": _Kind(("major_radius", "minor_radius"), (), ("u", "v"), _torus),
     "surface_of_revolution": _Kind(("profile",), (), ("u", "v"), _revolution),
     "radial_harmonics": _Kind(("coefficients",), ("scale", "normalization"), ("u", "v"), _radial_harmonics),
-    "parametric": _Kind(("c", "domain"), ("interior_point",), ("u", "v"), _parametric),
+    # interior_point is required: without it nothing tells which side is "out" (THEORY §2).
+    "parametric": _Kind(("c", "domain", "interior_point"), (), ("u", "v"), _parametric),
 }

@@ -1,0 +1,152 @@
+"""Controllability of a control-affine system: growth vector, LARC, nilpotency, and the
+choice of an extended system (THEORY §4–5).
+
+Ranks are computed symbolically for rational (polynomial) systems and numerically at
+seeded sample points inside the charts' domains otherwise; the report says which.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy
+
+from .brackets import hall_fields
+from .hall import HallBasis
+
+RANK_TOL = 1e-8
+ZERO_TOL = 1e-10
+SAMPLES = 40
+
+
+@dataclass
+class LieReport:
+    """What :func:`analyze` found. Indices refer to ``basis`` order."""
+
+    basis: HallBasis
+    fields: list  # sympy column per basis element
+    n: int
+    method: str  # "symbolic" or "numeric at N sample points"
+    growth: list  # rank of span{elements of degree <= d}, d = 1..depth
+    zero: list  # per element: "identically" | "numerically" | ""
+    nilpotent_order: int | None
+    nonholonomy_degree: int | None
+    extended: list | None
+    extended_problem: str | None
+    singular_points: list = field(default_factory=list)  # (state tuple, rank)
+    samples: np.ndarray | None = None
+
+    @property
+    def controllable(self) -> bool:
+        return bool(self.growth) and self.growth[-1] == self.n
+
+    @property
+    def extended_labels(self) -> list:
+        return [self.basis.labels[i] for i in self.extended or []]
+
+
+def sample_states(boxes, count: int, seed: int = 0) -> np.ndarray:
+    """Seeded uniform samples inside per-state ``(lo, hi)`` boxes, shrunk by 10%."""
+    rng = np.random.default_rng(seed)
+    lo = np.array([b[0] for b in boxes], dtype=float)
+    hi = np.array([b[1] for b in boxes], dtype=float)
+    pad = 0.1 * (hi - lo)
+    return rng.uniform(lo + pad, hi - pad, size=(count, len(boxes)))
+
+
+def _evaluator(columns, states, params):
+    """numpy function (samples, n) → (samples, n, k) of the given sympy columns."""
+    matrix = sympy.Matrix.hstack(*columns) if columns else sympy.zeros(len(states), 0)
+    values = [params[p] for p in params]
+    fn = sympy.lambdify(list(states) + list(params), list(matrix), modules="numpy", cse=True)
+
+    def evaluate(points):
+        out = np.empty((len(points), matrix.rows * matrix.cols))
+        raw = fn(*points.T, *values)
+        for j, col in enumerate(raw):
+            out[:, j] = np.broadcast_to(np.asarray(col, dtype=float), len(points))
+        return out.reshape(len(points), matrix.rows, matrix.cols)
+
+    return evaluate
+
+
+def _numeric_rank(a: np.ndarray) -> int:
+    if a.shape[1] == 0:
+        return 0
+    s = np.linalg.svd(a, compute_uv=False)
+    return int(np.sum(s > RANK_TOL * max(1.0, s[0])))
+
+
+def _is_rational(columns, states) -> bool:
+    return all(e.is_rational_function(*states) for c in columns for e in c)
+
+
+def analyze(system, depth: int, basis_labels=None, progress=None, samples: int = SAMPLES) -> LieReport:
+    """Brackets to ``depth``, growth vector, nilpotency, degree of nonholonomy, and an
+    extended basis (``basis_labels`` if given, else the first P. Hall elements in basis
+    order that raise the rank) with the sample points where it fails to span."""
+    states = system.states
+    basis = HallBasis(system.m, depth)
+    say = progress or (lambda message: None)
+    say(f"Lie brackets up to degree {depth} ({len(basis)} P. Hall elements)")
+    fields = hall_fields(basis, system.fields, states, progress)
+    concrete = [system.concrete(f) for f in fields]
+    n = system.n
+    symbolic = _is_rational(concrete, states) and n * len(basis) <= 400
+    points = sample_states(system.state_boxes(), samples)
+    values = _evaluator(concrete, states, system.params)(points)
+
+    zero = []
+    for k, col in enumerate(concrete):
+        if all(sympy.expand(e) == 0 for e in col):
+            zero.append("identically")
+        elif np.all(np.abs(values[:, :, k]) < ZERO_TOL * max(1.0, np.abs(values).max())):
+            zero.append("numerically")
+        else:
+            zero.append("")
+
+    growth = []
+    for d in range(1, depth + 1):
+        idx = [k for k, g in enumerate(basis.degrees) if g <= d]
+        if symbolic:
+            growth.append(sympy.Matrix.hstack(*[concrete[k] for k in idx]).rank(simplify=True))
+        else:
+            growth.append(max(_numeric_rank(values[i][:, idx]) for i in range(len(points))))
+    method = "symbolic" if symbolic else f"numeric at {len(points)} sample points"
+
+    nilpotent = None
+    for k_order in range(1, depth):
+        if all(zero[i] for i, g in enumerate(basis.degrees) if g > k_order):
+            nilpotent = k_order
+            break
+    nonholonomy = next((d for d, r in enumerate(growth, 1) if r == n), None)
+
+    extended, problem, singular = None, None, []
+    if basis_labels:
+        try:
+            extended = [basis.find(text) for text in basis_labels]
+        except KeyError as err:
+            problem = f"{err.args[0]!r} is not a P. Hall basis element up to degree {depth}"
+            extended = None
+    elif growth[-1] == n:
+        extended = []
+        for k in range(len(basis)):
+            trial = extended + [k]
+            if max(_numeric_rank(values[i][:, trial]) for i in range(len(points))) > len(extended):
+                extended = trial
+            if len(extended) == n:
+                break
+    if extended is not None and problem is None:
+        for i, point in enumerate(points):
+            r = _numeric_rank(values[i][:, extended])
+            if r < n:
+                singular.append((tuple(float(v) for v in point), r))
+        if len(singular) == len(points):
+            problem = (f"the chosen elements span only rank {max(r for _, r in singular)} of {n} "
+                       f"at every sample point")
+    if extended is None and problem is None:
+        problem = (f"the brackets up to degree {depth} span rank {growth[-1]} of {n}: "
+                   "no extended system spans the tangent space")
+    return LieReport(basis, fields, n, method, growth, zero, nilpotent, nonholonomy, extended,
+                     problem, singular, points)

@@ -1,0 +1,138 @@
+"""Shared fixtures: the ``--update-goldens`` switch and one generation of every example per session.
+
+Generating all of ``examples/*.yaml`` takes ~30 s (the ellipsoid alone ~25 s), so it is done
+once per session by :func:`generated_examples` and reused.  The ~30 s CLI run
+``nhgen generate examples/*.yaml --check`` is started in the background by
+:func:`committed_check` so that, on a machine with two cores, it overlaps with the
+in-process generation instead of adding to it.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]  # the checkout: cli.py, gen/, examples/, generated/
+EXAMPLES = ROOT / "examples"
+GOLDEN_ROOT = ROOT / "generated"
+BACKENDS = ("numpy", "casadi")
+
+if str(ROOT) not in sys.path:  # plain `pytest` (not `python -m pytest`) from anywhere
+    sys.path.insert(0, str(ROOT))
+
+
+def example_specs() -> list[Path]:
+    return sorted(EXAMPLES.glob("*.yaml"))
+
+
+def subprocess_env(**extra) -> dict:
+    """The environment for a child ``python``: the checkout importable, nothing else changed."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    env.update(extra)
+    return env
+
+
+def run_cli(*args, cwd=None, env=None, timeout=300) -> subprocess.CompletedProcess:
+    """``python <checkout>/cli.py ARGS`` in a subprocess; text output captured."""
+    return subprocess.run([sys.executable, str(ROOT / "cli.py"), *map(str, args)], cwd=cwd or ROOT,
+                          env=env or subprocess_env(), capture_output=True, text=True, timeout=timeout)
+
+
+def pytest_addoption(parser):
+    parser.addoption("--update-goldens", action="store_true", default=False,
+                     help="rewrite the committed generated/ tree from examples/*.yaml instead of "
+                          "comparing against it")
+
+
+@pytest.fixture(scope="session")
+def update_goldens(request) -> bool:
+    """True when pytest was run with ``--update-goldens``."""
+    return bool(request.config.getoption("--update-goldens"))
+
+
+@dataclass
+class BackgroundRun:
+    """A CLI subprocess started early and collected later (output kept in files, not pipes)."""
+
+    args: tuple
+    log_dir: Path
+    process: subprocess.Popen | None = None
+
+    def start(self):
+        if self.process is None:
+            self._out = open(self.log_dir / "stdout.txt", "w+", encoding="utf-8")
+            self._err = open(self.log_dir / "stderr.txt", "w+", encoding="utf-8")
+            self.process = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), *self.args], cwd=ROOT,
+                                            env=subprocess_env(), stdout=self._out, stderr=self._err,
+                                            text=True)
+        return self
+
+    def result(self, timeout=300) -> subprocess.CompletedProcess:
+        self.start()
+        code = self.process.wait(timeout=timeout)
+        self._out.seek(0)
+        self._err.seek(0)
+        return subprocess.CompletedProcess(self.args, code, self._out.read(), self._err.read())
+
+    def stop(self):
+        if self.process is not None:
+            if self.process.poll() is None:
+                self.process.kill()
+                self.process.wait()
+            self._out.close()
+            self._err.close()
+
+
+@pytest.fixture(scope="session")
+def committed_check(tmp_path_factory, update_goldens):
+    """``cli.py generate examples/*.yaml --check`` against the committed tree, as a BackgroundRun.
+
+    Started at once unless ``--update-goldens`` is given (then the goldens are rewritten
+    first and the check starts when a test asks for its result).
+    """
+    specs = [str(p.relative_to(ROOT)) for p in example_specs()]
+    run = BackgroundRun(("generate", *specs, "--check"), tmp_path_factory.mktemp("committed_check"))
+    if not update_goldens:
+        run.start()
+    yield run
+    run.stop()
+
+
+@dataclass(frozen=True)
+class Generated:
+    root: Path  # tmp folder holding <name>/{numpy_kernels.py, casadi_kernels.py, manifest.json}
+    modules: dict  # name -> gen.pipeline.GeneratedModule
+
+
+@pytest.fixture(scope="session")
+def _generated(tmp_path_factory) -> Generated:
+    from gen.emit import write_tree_atomic
+    from gen.pipeline import generate
+
+    root = tmp_path_factory.mktemp("generated")
+    modules = {}
+    for spec in example_specs():
+        result = generate(spec, BACKENDS)
+        assert result.name not in modules, f"two examples share the name {result.name!r}"
+        write_tree_atomic(root / result.name, result.files)
+        modules[result.name] = result
+    assert modules, f"no examples found in {EXAMPLES}"
+    return Generated(root, modules)
+
+
+@pytest.fixture(scope="session")
+def generated_examples(_generated) -> dict:
+    """{name: GeneratedModule} for every examples/*.yaml, generated once per session (both backends)."""
+    return _generated.modules
+
+
+@pytest.fixture(scope="session")
+def generated_tree(_generated) -> Path:
+    """The tmp folder into which :func:`generated_examples` were written with write_tree_atomic."""
+    return _generated.root
