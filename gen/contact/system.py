@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import sympy
 
 from ..geometry import DomainCondition, SurfaceForms, build_surface, surface_forms
+from ..geometry.forms import opaque_forms
 from ..geometry.surface import substitute_abstract
 from ..geometry.orientation import chart_problem
 from ..spec import SpecError
@@ -31,8 +32,9 @@ class ControlSystem:
         forms: surface label (``object``, ``finger f``) → its SurfaceForms.
         domain: conditions that must stay positive (chart poles, curvature sums, ...).
         contacts: the per-finger slices.
-        abstract: ``(ρ(v), value)`` pairs: radius functions that ``fields``, ``forms`` and
-            ``domain`` keep abstract (see :meth:`concrete`).
+        abstract: ``(f(a, b), value)`` pairs of functions that ``fields``, ``forms`` and
+            ``domain`` keep abstract — form entries such as ``K_o_11(v_o)``, then radius
+            functions such as ``rho_o(v_o)`` — in substitution order (see :meth:`concrete`).
     """
 
     name: str
@@ -77,7 +79,8 @@ def build_system(spec, progress=None) -> ControlSystem:
     forms: dict[str, SurfaceForms] = {}
     contacts: list[Contact] = []
     domain: list[DomainCondition] = []
-    abstract: tuple = ()
+    form_abstract: tuple = ()
+    radius_abstract: tuple = ()
     boxes: tuple = ()
     defaults = {symbol(k): sympy.Float(v) for k, v in spec.parameters.items()}
     for finger in spec.fingers:
@@ -90,8 +93,10 @@ def build_system(spec, progress=None) -> ControlSystem:
         o_forms = surface_forms(_checked_surface(spec, spec.object, "o" + tag, o_label, defaults))
         psi = symbol("psi" + tag)
         say(f"contact equations for finger {finger.name} ({finger.contact})")
+        f_opaque, f_pairs = opaque_forms(f_forms, finger.name)
+        o_opaque, o_pairs = opaque_forms(o_forms, "o" + tag)
         try:
-            contact = contact_equations(finger.name, f_forms, o_forms, psi, finger.contact,
+            contact = contact_equations(finger.name, f_opaque, o_opaque, psi, finger.contact,
                                         finger.sliding, sign)
         except DegenerateContact as err:
             raise SpecError(spec.path, finger.line, f"fingers[{spec.fingers.index(finger)}]",
@@ -102,7 +107,8 @@ def build_system(spec, progress=None) -> ControlSystem:
         forms[o_label] = o_forms
         contacts.append(contact)
         domain += f_forms.surface.domain + o_forms.surface.domain + contact.domain
-        abstract += f_forms.surface.abstract + o_forms.surface.abstract
+        form_abstract += f_pairs + o_pairs
+        radius_abstract += f_forms.surface.abstract + o_forms.surface.abstract
         boxes += _boxes(f_forms.surface, defaults) + _boxes(o_forms.surface, defaults) + ((-math.pi, math.pi),)
 
     states = sum((c.states for c in contacts), ())
@@ -113,6 +119,8 @@ def build_system(spec, progress=None) -> ControlSystem:
         fields[row:row + 5, col:col + len(c.inputs)] = c.fields
         row, col = row + 5, col + len(c.inputs)
     params = {symbol(k): v for k, v in spec.parameters.items()}
+    # Form entries first: their values use the radius functions, substituted after them.
+    abstract = form_abstract + radius_abstract
     return ControlSystem(spec.name, states, inputs, params, fields, forms, _unique(domain),
                          tuple(contacts), spec.inputs, abstract, boxes)
 

@@ -60,13 +60,28 @@ def hoist_constants(expr: sympy.Expr, pool: ConstantPool) -> sympy.Expr:
     return expr.func(*[hoist_constants(a, pool) for a in expr.args])
 
 
+def _independent_groups(definitions):
+    """Split ordered definitions into runs whose values use no name defined in the same run,
+    so each run can share one CSE and still be evaluated before what depends on it."""
+    groups, current, defined = [], [], set()
+    for name, value in definitions:
+        if sympy.sympify(value).free_symbols & defined:
+            groups.append(current)
+            current, defined = [], set()
+        current.append((name, value))
+        defined.add(name)
+    if current:
+        groups.append(current)
+    return groups
+
+
 def kernel_body(kernel: Kernel, pool: ConstantPool) -> KernelBody:
     """CSE the definitions, then the outputs (which may use the definitions' names)."""
     temps = sympy.numbered_symbols("_t", real=True)
     statements = []
-    if kernel.definitions:
-        names = [name for name, _ in kernel.definitions]
-        values = [hoist_constants(sympy.sympify(v), pool) for _, v in kernel.definitions]
+    for group in _independent_groups(kernel.definitions):
+        names = [name for name, _ in group]
+        values = [hoist_constants(sympy.sympify(v), pool) for _, v in group]
         replacements, reduced = sympy.cse(values, symbols=temps, order="canonical")
         statements += list(replacements) + list(zip(names, reduced))
     entries = [hoist_constants(sympy.sympify(e), pool) for e in kernel.entries()]

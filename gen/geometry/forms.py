@@ -83,3 +83,43 @@ def surface_forms(surface: Surface) -> SurfaceForms:
     curvature = tidy_matrix(-metric_inv.T * second * metric_inv)
     torsion = tidy_matrix(sympy.Matrix([[y.dot(c_aa), y.dot(c_ab)]]) / norm_a * metric_inv)
     return SurfaceForms(surface, x, y, normal, metric, curvature, torsion)
+
+
+SIMPLE_OPS = 6
+
+
+def opaque_forms(forms: SurfaceForms, owner: str):
+    """Replace the non-trivial entries of M, K, T by abstract functions of the coordinates.
+
+    Montana's equations and the Lie brackets then stay small and CSE-friendly (a form
+    entry is differentiated as ``K_o_11(v_o)``, once); the returned ``(f(a, b), value)``
+    pairs give the values, to be substituted or bound as definitions. Entries of at most
+    ``SIMPLE_OPS`` operations (a sphere's ``1/r``, ``r cos u``) stay explicit.
+    """
+    pairs = []
+
+    def entry(name, value):
+        value = sympy.sympify(value)
+        args = tuple(c for c in forms.surface.coordinates if c in value.free_symbols)
+        if sympy.count_ops(value) <= SIMPLE_OPS or not args:
+            return value
+        applied = sympy.Function(name, real=True)(*args)
+        pairs.append((applied, value))
+        return applied
+
+    def opaque(matrix, letter, symmetric=False):
+        out = sympy.zeros(matrix.rows, matrix.cols)
+        for i in range(matrix.rows):
+            for j in range(matrix.cols):
+                if symmetric and j < i:
+                    out[i, j] = out[j, i]
+                    continue
+                index = f"{i + 1}{j + 1}" if matrix.rows > 1 else f"{j + 1}"
+                out[i, j] = entry(f"{letter}_{owner}_{index}", matrix[i, j])
+        return out
+
+    metric = opaque(forms.metric_form, "M")
+    curvature = opaque(forms.curvature_form, "K", symmetric=True)
+    torsion = opaque(forms.torsion_form, "T")
+    return SurfaceForms(forms.surface, forms.frame_x, forms.frame_y, forms.normal,
+                        metric, curvature, torsion), tuple(pairs)

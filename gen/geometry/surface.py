@@ -74,24 +74,27 @@ def bind_abstract(exprs, abstract):
     """Name each abstract function value and derivative used by ``exprs``.
 
     Returns ``(exprs', definitions)``: ``exprs'`` refer to symbols such as ``rho_o``
-    and ``d_rho_o_v_o`` (∂ρ/∂v_o) instead, and ``definitions`` lists ``(symbol, value)`` in a
-    deterministic order. Kernels evaluate the definitions first, so the concrete radius
-    is computed once however often the forms use it.
+    and ``d_rho_o__v_o`` (∂ρ/∂v_o) instead, and ``definitions`` lists ``(symbol, value)``
+    in evaluation order (a definition only uses arguments and earlier definitions).
+    Abstract functions may be nested — a form entry ``K_o_11(v_o)`` whose value uses
+    ``rho_o(v_o)`` — when ``abstract`` lists the outer ones first. Kernels evaluate the
+    definitions first, so each concrete value is computed once however often it is used.
     """
     exprs = [sympy.sympify(e) for e in exprs]
-    definitions = []
+    definitions: list = []
     for applied, value in abstract:
-        base = applied.func.__name__
-        atoms = set()
-        for e in exprs:
-            atoms |= {d for d in e.atoms(sympy.Derivative) if d.expr == applied}
-        if any(e.has(applied) for e in exprs):
-            definitions.append((sympy.Symbol(base, real=True), value))
+        targets = exprs + [v for _, v in definitions]
+        base = sympy.Symbol(applied.func.__name__, real=True)
+        derivs = set()
+        for e in targets:
+            derivs |= {d for d in e.atoms(sympy.Derivative) if d.expr == applied}
+        new = [(base, value)] if any(e.has(applied) for e in targets) else []
         reps = {}
-        for d in sorted(atoms, key=sympy.default_sort_key):
+        for d in sorted(derivs, key=sympy.default_sort_key):
             wrt = "".join(f"_{v.name}" * int(k) for v, k in d.variable_count)
-            name = sympy.Symbol(f"d_{base}_{wrt}", real=True)
-            reps[d] = name
-            definitions.append((name, value.diff(*d.variable_count)))
-        exprs = [e.xreplace(reps).xreplace({applied: sympy.Symbol(base, real=True)}) for e in exprs]
+            reps[d] = sympy.Symbol(f"d_{base.name}_{wrt}", real=True)
+            new.append((reps[d], value.diff(*d.variable_count)))
+        reps_all = {**reps}
+        exprs = [e.xreplace(reps_all).xreplace({applied: base}) for e in exprs]
+        definitions = new + [(sym, v.xreplace(reps_all).xreplace({applied: base})) for sym, v in definitions]
     return exprs, definitions

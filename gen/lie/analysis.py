@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy
 
+from ..geometry.surface import bind_abstract
 from .brackets import hall_fields
 from .hall import HallBasis
 
@@ -55,16 +56,26 @@ def sample_states(boxes, count: int, seed: int = 0) -> np.ndarray:
     return rng.uniform(lo + pad, hi - pad, size=(count, len(boxes)))
 
 
-def _evaluator(columns, states, params):
-    """numpy function (samples, n) → (samples, n, k) of the given sympy columns."""
-    matrix = sympy.Matrix.hstack(*columns) if columns else sympy.zeros(len(states), 0)
-    values = [params[p] for p in params]
-    fn = sympy.lambdify(list(states) + list(params), list(matrix), modules="numpy", cse=True)
+def evaluator(columns, system):
+    """numpy function (samples, n) → (samples, n, k) of sympy columns at the default
+    parameters. Abstract functions are evaluated once per sample as named definitions, so
+    nothing is expanded into the (possibly huge) concrete expressions."""
+    matrix = sympy.Matrix.hstack(*columns) if columns else sympy.zeros(system.n, 0)
+    entries, definitions = bind_abstract(list(matrix), system.abstract)
+    names = list(system.states) + list(system.params)
+    steps = []
+    for sym, value in definitions:
+        steps.append(sympy.lambdify(names, value, modules="numpy", cse=True))
+        names.append(sym)
+    final = sympy.lambdify(names, entries, modules="numpy", cse=True)
+    defaults = [float(v) for v in system.params.values()]
 
     def evaluate(points):
-        out = np.empty((len(points), matrix.rows * matrix.cols))
-        raw = fn(*points.T, *values)
-        for j, col in enumerate(raw):
+        args = list(points.T) + defaults
+        for step in steps:
+            args.append(np.broadcast_to(np.asarray(step(*args), dtype=float), len(points)))
+        out = np.empty((len(points), len(entries)))
+        for j, col in enumerate(final(*args)):
             out[:, j] = np.broadcast_to(np.asarray(col, dtype=float), len(points))
         return out.reshape(len(points), matrix.rows, matrix.cols)
 
@@ -91,14 +102,13 @@ def analyze(system, depth: int, basis_labels=None, progress=None, samples: int =
     say = progress or (lambda message: None)
     say(f"Lie brackets up to degree {depth} ({len(basis)} P. Hall elements)")
     fields = hall_fields(basis, system.fields, states, progress)
-    concrete = [system.concrete(f) for f in fields]
     n = system.n
-    symbolic = _is_rational(concrete, states) and n * len(basis) <= 400
+    symbolic = not system.abstract and _is_rational(fields, states) and n * len(basis) <= 400
     points = sample_states(system.state_boxes(), samples)
-    values = _evaluator(concrete, states, system.params)(points)
+    values = evaluator(fields, system)(points)
 
     zero = []
-    for k, col in enumerate(concrete):
+    for k, col in enumerate(fields):
         if all(sympy.expand(e) == 0 for e in col):
             zero.append("identically")
         elif np.all(np.abs(values[:, :, k]) < ZERO_TOL * max(1.0, np.abs(values).max())):
@@ -110,7 +120,7 @@ def analyze(system, depth: int, basis_labels=None, progress=None, samples: int =
     for d in range(1, depth + 1):
         idx = [k for k, g in enumerate(basis.degrees) if g <= d]
         if symbolic:
-            growth.append(sympy.Matrix.hstack(*[concrete[k] for k in idx]).rank(simplify=True))
+            growth.append(sympy.Matrix.hstack(*[fields[k] for k in idx]).rank(simplify=True))
         else:
             growth.append(max(_numeric_rank(values[i][:, idx]) for i in range(len(points))))
     method = "symbolic" if symbolic else f"numeric at {len(points)} sample points"
