@@ -20,6 +20,7 @@ numpy and CasADi kernels.
   nhgen generate examples/sphere_on_sphere.yaml      # writes generated/sphere_on_sphere/
   nhgen generate examples/*.yaml --check             # exit 1 (with a diff) if outputs would change
   nhgen describe examples/sphere_on_sphere.yaml      # states, inputs, forms, fields
+  nhgen analyze examples/sphere_on_sphere.yaml       # controllability, P. Hall basis
 """
 
 
@@ -47,7 +48,10 @@ def cmd_generate(args) -> int:
     for spec_path in args.specs:
         if not args.quiet:
             print(f"generating {spec_path}", file=sys.stderr)
-        results.append(generate(spec_path, backends, _progress(args.quiet)))
+        result = generate(spec_path, backends, _progress(args.quiet))
+        for note in result.notes:
+            print(f"note: {note}", file=sys.stderr)
+        results.append(result)
     out_root = Path(args.output)
     if args.check:
         changed = 0
@@ -85,6 +89,21 @@ def cmd_generate(args) -> int:
     return EXIT_OK
 
 
+def cmd_analyze(args) -> int:
+    from gen.contact import build_system
+    from gen.lie import analyze
+    from gen.lie.report import format_report
+    from gen.spec import load_spec
+
+    spec = load_spec(args.spec)
+    system = build_system(spec, _progress(args.quiet))
+    depth = args.depth or int((spec.lie or {}).get("depth", 3))
+    report = analyze(system, depth, (spec.lie or {}).get("basis"), _progress(args.quiet),
+                     samples=args.samples)
+    print(format_report(report, system))
+    return EXIT_OK
+
+
 def cmd_describe(args) -> int:
     from gen.describe import describe
 
@@ -115,6 +134,23 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write nothing; exit 1 with a diff if the outputs would change")
     g.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     g.set_defaults(func=cmd_generate)
+
+    a = sub.add_parser("analyze", help="controllability: growth vector, nilpotency, extended basis",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       description="Compute the Lie brackets of SPEC's vector fields up to a depth, "
+                                   "the growth vector and LARC rank, nilpotency, the degree of "
+                                   "nonholonomy, and an extended basis spanning the tangent space, "
+                                   "and say in plain words whether the system is controllable.",
+                       epilog="examples:\n"
+                              "  nhgen analyze examples/sphere_on_sphere.yaml\n"
+                              "  nhgen analyze examples/chained_form.yaml --depth 5")
+    a.add_argument("spec", metavar="SPEC")
+    a.add_argument("--depth", type=int, default=None,
+                   help="bracket degree (default: the spec's lie.depth, else 3)")
+    a.add_argument("--samples", type=int, default=200,
+                   help="seeded sample states for numeric ranks and singular points (default 200)")
+    a.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    a.set_defaults(func=cmd_analyze)
 
     d = sub.add_parser("describe", help="print a spec's states, inputs, forms and fields",
                        formatter_class=argparse.RawDescriptionHelpFormatter,

@@ -8,3 +8,4 @@ object:
 fingers:
   - {name: f, surface: plane, contact: soft_finger}
 inputs: finger_relative_to_object
+lie: {depth: 3}

@@ -5,3 +5,4 @@ object: {surface: sphere, radius: r_o}
 fingers:
   - {name: f, surface: plane, contact: soft_finger}
 inputs: finger_relative_to_object
+lie: {depth: 3}

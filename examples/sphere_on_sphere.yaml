@@ -5,3 +5,4 @@ object: {surface: sphere, radius: r_o}
 fingers:
   - {name: f, surface: sphere, radius: r_f, contact: soft_finger}
 inputs: object_relative_to_finger
+lie: {depth: 3}

@@ -5,3 +5,4 @@ object: {surface: torus, major_radius: R, minor_radius: r}
 fingers:
   - {name: f, surface: plane, contact: soft_finger}
 inputs: finger_relative_to_object
+lie: {depth: 3}

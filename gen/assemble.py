@@ -21,8 +21,10 @@ def _kernel(system, name, args, matrix, shape, output_name, doc) -> Kernel:
     return Kernel(name, args, output, shape, output_name, doc, tuple(definitions))
 
 
-def system_module(system: ControlSystem, spec_hash: str, description: str = "") -> KernelModule:
-    """The kernels of ``system``: fields, right-hand side, domain margins, surface forms."""
+def system_module(system: ControlSystem, spec_hash: str, description: str = "",
+                  lie=None) -> KernelModule:
+    """The kernels of ``system``: fields, right-hand side, domain margins, surface forms,
+    and with a :class:`gen.lie.LieReport` the P. Hall fields, extended system and CFS."""
     n, m = system.n, system.m
     state_names = ", ".join(s.name for s in system.states)
     input_names = ", ".join(system.inputs)
@@ -56,8 +58,17 @@ def system_module(system: ControlSystem, spec_hash: str, description: str = "") 
             _kernel(system, f"torsion_form_{key}", (x, p), mats["torsion_form"], (1, 2), "T",
                     f"Torsion form T of the {label}. Shape (..., 1, 2)."),
         ]
+    constants = {}
+    if lie is not None:
+        from .lie.kernels import lie_kernels
+
+        def make(*args):
+            return _kernel(system, *args)
+
+        more, constants = lie_kernels(lie, make, x, p)
+        kernels += more
     params = {s.name: float(v) for s, v in system.params.items()}
     return KernelModule(system.name, description, tuple(s.name for s in system.states),
                         system.inputs, params, tuple(d.description for d in system.domain),
                         tuple(kernels), spec_hash,
-                        {"convention": system.convention})
+                        {"convention": system.convention}, constants)

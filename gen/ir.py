@@ -65,6 +65,7 @@ class KernelModule:
     kernels: tuple[Kernel, ...]
     spec_hash: str
     extra: dict = field(default_factory=dict)
+    constants: dict = field(default_factory=dict)  # extra module constants: name → literal
 
     def kernel(self, name: str) -> Kernel:
         for k in self.kernels:

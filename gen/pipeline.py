@@ -24,15 +24,36 @@ class GeneratedModule:
     name: str
     files: dict  # relative file name → text
     module: KernelModule
+    notes: tuple = ()  # things the user should hear even with -q (no extended system, ...)
 
 
 def spec_hash(text: str) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def build_module(spec, progress=None) -> KernelModule:
+def lie_report(spec, system, progress=None):
+    """The Lie analysis a spec asks for with ``lie: {depth, basis}``, or None."""
+    if not spec.lie:
+        return None
+    from .lie import analyze
+
+    return analyze(system, int(spec.lie.get("depth", 2)), spec.lie.get("basis"), progress)
+
+
+def build_module(spec, progress=None):
+    """``(KernelModule, notes)`` for ``spec``."""
     system = build_system(spec, progress)
-    return system_module(system, spec_hash(spec.source_text), spec.description or "")
+    report = lie_report(spec, system, progress)
+    module = system_module(system, spec_hash(spec.source_text), spec.description or "", report)
+    notes = ()
+    if report is not None:
+        from .lie.kernels import summary
+
+        module.extra["lie"] = summary(report)
+        if report.extended_problem:
+            notes = (f"{spec.name}: no extended system emitted: {report.extended_problem}"
+                     + ("; the system is holonomic (not controllable)" if not report.controllable else ""),)
+    return module, notes
 
 
 def manifest(module: KernelModule, backends, files) -> str:
@@ -48,6 +69,8 @@ def manifest(module: KernelModule, backends, files) -> str:
         "params": module.params,
         "kernels": [k.name for k in module.kernels],
     }
+    if "lie" in module.extra:
+        data["lie"] = module.extra["lie"]
     return json.dumps(data, indent=2, sort_keys=False, ensure_ascii=False) + "\n"
 
 
@@ -55,10 +78,10 @@ def generate(spec_path, backends=("numpy", "casadi"), progress=None) -> Generate
     """Load ``spec_path`` and render its modules for ``backends``."""
     say = progress or (lambda message: None)
     spec = load_spec(spec_path)
-    module = build_module(spec, progress)
+    module, notes = build_module(spec, progress)
     files = {}
     for backend in backends:
         say(f"rendering {BACKENDS[backend]}")
         files[BACKENDS[backend]] = render_module(module, backend)
     files["manifest.json"] = manifest(module, backends, files)
-    return GeneratedModule(spec.name, files, module)
+    return GeneratedModule(spec.name, files, module, notes)

@@ -74,6 +74,8 @@ def build_system(spec, progress=None) -> ControlSystem:
     ``progress`` is an optional callable taking a message string (the CLI prints them).
     """
     say = progress or (lambda message: None)
+    if spec.system is not None:
+        return _system_from_fields(spec)
     single = len(spec.fingers) == 1
     sign = INPUT_CONVENTIONS[spec.inputs]
     forms: dict[str, SurfaceForms] = {}
@@ -123,6 +125,16 @@ def build_system(spec, progress=None) -> ControlSystem:
     abstract = form_abstract + radius_abstract
     return ControlSystem(spec.name, states, inputs, params, fields, forms, _unique(domain),
                          tuple(contacts), spec.inputs, abstract, boxes)
+
+
+def _system_from_fields(spec) -> ControlSystem:
+    """A ``system:`` spec: the user's own vector fields, no surfaces and no domain limits."""
+    given = spec.system
+    states = tuple(symbol(n) for n in given.states)
+    fields = sympy.Matrix.hstack(*[sympy.Matrix(column) for column in given.fields])
+    params = {symbol(k): v for k, v in spec.parameters.items()}
+    return ControlSystem(spec.name, states, given.inputs, params, fields, {}, (), (),
+                         "given vector fields", (), given.boxes)
 
 
 def _boxes(surface, defaults):

@@ -63,6 +63,9 @@ def _kernel_context(kernel, pool, printer):
         "args": [{"name": a.name, "size": len(a.symbols), "description": a.description} for a in kernel.args],
         "shape": list(kernel.shape),
         "shape_tuple": repr(tuple(kernel.shape)),
+        # Kernels of the state check the domain first; domain_margins itself and kernels
+        # without a state (phall_rhs) do not.
+        "checked": kernel.name != "domain_margins" and any(a.name == "x" for a in kernel.args),
         "output_name": kernel.output_name,
         "unpack": unpack,
         "temporaries": [(local_name(t), printer.doprint(e)) for t, e in body.temporaries],
@@ -82,6 +85,7 @@ def render_module(module: KernelModule, backend: str) -> str:
         "params": repr(dict(module.params)),
         "domain": [repr(d) for d in module.domain],
         "kernels": repr(tuple(k.name for k in module.kernels)),
+        "constants": [(name, repr(value)) for name, value in module.constants.items()],
     }
     template = environment().get_template(f"{backend}/module.py.j2")
     return template.render(

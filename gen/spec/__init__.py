@@ -7,6 +7,6 @@ symbols every module shares, and every problem is a :class:`SpecError`.
 
 from .errors import SpecError
 from .expressions import parse_expression, symbol
-from .schema import FingerSpec, Spec, SurfaceSpec, load_spec
+from .schema import FingerSpec, Spec, SurfaceSpec, SystemSpec, load_spec
 
-__all__ = ["load_spec", "Spec", "SurfaceSpec", "FingerSpec", "SpecError", "parse_expression", "symbol"]
+__all__ = ["load_spec", "Spec", "SurfaceSpec", "FingerSpec", "SystemSpec", "SpecError", "parse_expression", "symbol"]

@@ -44,16 +44,32 @@ class FingerSpec:
 
 
 @dataclass(frozen=True)
+class SystemSpec:
+    """A driftless control-affine system given by its vector fields (no surfaces).
+
+    ``fields[i]`` is the column g_i for ``inputs[i]``, one expression per state;
+    ``boxes`` gives each state's sampling interval (lo, hi) for the numeric analyses.
+    """
+
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    fields: tuple[tuple[sympy.Expr, ...], ...]
+    boxes: tuple[tuple[float, float], ...]
+    line: int | None
+
+
+@dataclass(frozen=True)
 class Spec:
     name: str
     description: str
     parameters: dict[str, float]  # default values, in written order
-    object: SurfaceSpec
+    object: SurfaceSpec | None  # None for a ``system:`` spec
     fingers: tuple[FingerSpec, ...]
     inputs: str  # one of INPUT_MODES
     lie: dict | None  # raw ``lie:`` mapping, or None when absent
     path: str
     source_text: str = field(repr=False)
+    system: SystemSpec | None = None
 
     @property
     def parameter_symbols(self) -> dict[str, sympy.Symbol]:
@@ -70,6 +86,8 @@ def load_spec(path) -> Spec:
 
 
 def _read_spec(reader: Reader, data: dict, text: str) -> Spec:
+    if isinstance(data, dict) and "system" in data:
+        return _read_system_spec(reader, data, text)
     reader.check_keys(data, (), ("name", "object", "fingers"),
                       ("description", "parameters", "inputs", "lie"), "a spec")
     name = reader.identifier(data["name"], ("name",), "a spec name")
@@ -81,6 +99,63 @@ def _read_spec(reader: Reader, data: dict, text: str) -> Spec:
     lie = _read_lie(reader, data["lie"]) if "lie" in data else None
     parameters = {key: float(sympy.N(value)) for key, value in reader.parameters.items()}
     return Spec(name, description, parameters, obj, fingers, inputs, lie, reader.file, text)
+
+
+def _read_system_spec(reader: Reader, data: dict, text: str) -> Spec:
+    """A spec with ``system: {states, inputs, fields, domain}`` instead of surfaces."""
+    reader.check_keys(data, (), ("name", "system"), ("description", "parameters", "lie"),
+                      "a system spec (object and fingers are not used with system)")
+    name = reader.identifier(data["name"], ("name",), "a spec name")
+    description = reader.string(data.get("description", ""), ("description",), "a text")
+    reader.parameters = _read_parameters(reader, data.get("parameters", {}))
+    path = ("system",)
+    body = reader.mapping(data["system"], path, "a mapping with states, inputs and fields")
+    reader.check_keys(body, path, ("states", "inputs", "fields"), ("domain",), "system")
+    states = _names(reader, body["states"], path + ("states",), "a state name")
+    inputs = _names(reader, body["inputs"], path + ("inputs",), "an input name")
+    for i, state in enumerate(states):
+        if state in reader.parameters:
+            raise reader.error(path + ("states", i), "a state name that is not a parameter", repr(state))
+    fields_path = path + ("fields",)
+    fields = reader.mapping(body["fields"], fields_path,
+                            "a mapping input name → list of one expression per state")
+    reader.check_keys(fields, fields_path, inputs, (), "system.fields (one entry per input)")
+    columns = []
+    for u in inputs:
+        where = fields_path + (u,)
+        items = reader.sequence(fields[u], where, f"a list of {len(states)} expressions (one per state)",
+                                len(states))
+        columns.append(tuple(reader.expr(item, where + (i,), states, scope=states)
+                             for i, item in enumerate(items)))
+    boxes = []
+    domain = reader.mapping(body.get("domain", {}), path + ("domain",),
+                            "a mapping state → [lo, hi] sampling interval")
+    reader.check_keys(domain, path + ("domain",), (), states, "system.domain")
+    for state in states:
+        if state in domain:
+            where = path + ("domain", state)
+            lo, hi = (float(reader.value_of(reader.constant(v, where + (i,)))) for i, v in
+                      enumerate(reader.sequence(domain[state], where, "[lo, hi]", 2)))
+            if not lo < hi:
+                raise reader.error(where, "[lo, hi] with lo < hi", f"[{lo:g}, {hi:g}]")
+            boxes.append((lo, hi))
+        else:
+            boxes.append((-1.0, 1.0))
+    lie = _read_lie(reader, data["lie"]) if "lie" in data else None
+    parameters = {key: float(sympy.N(value)) for key, value in reader.parameters.items()}
+    system = SystemSpec(states, inputs, tuple(columns), tuple(boxes), reader.line(path))
+    return Spec(name, description, parameters, None, (), DEFAULT_INPUTS, lie, reader.file, text, system)
+
+
+def _names(reader, value, path, what) -> tuple[str, ...]:
+    items = reader.sequence(value, path, f"a non-empty list of names ({what})")
+    if not items:
+        raise reader.error(path, f"a non-empty list of names ({what})", "an empty list")
+    names = tuple(reader.identifier(item, path + (i,), what, reserved=True) for i, item in enumerate(items))
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            raise reader.error(path + (i,), f"{what} used once", f"{name!r} again")
+    return names
 
 
 def _read_parameters(reader, value) -> dict[str, sympy.Expr]:

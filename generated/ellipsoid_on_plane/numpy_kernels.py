@@ -50,7 +50,7 @@ def _params(p):
 
 def singular(x, p=None, tol=DOMAIN_TOLERANCE):
     """Boolean mask, shape (...,): True where any DOMAIN_CONDITIONS margin is <= tol."""
-    margins = domain_margins(x, p, check=False)
+    margins = domain_margins(x, p)
     return ~np.all(margins > tol, axis=-1)
 
 
@@ -60,7 +60,7 @@ def check_domain(x, p=None, where="check_domain", tol=DOMAIN_TOLERANCE):
     if not np.all(np.isfinite(x)):
         index = tuple(int(i) for i in np.argwhere(~np.isfinite(x))[0][:-1])
         raise SingularityError(f"{where}: non-finite state at batch index {index}")
-    margins = domain_margins(x, p, check=False)
+    margins = domain_margins(x, p)
     bad = ~(margins > tol)
     if np.any(bad):
         first = tuple(int(i) for i in np.argwhere(bad)[0])
@@ -302,7 +302,7 @@ def rhs(x, u, p=None, *, check=True):
     return out
 
 
-def domain_margins(x, p=None, *, check=True):
+def domain_margins(x, p=None, ):
     """Quantities that must stay positive for the equations to hold, in the order of DOMAIN_CONDITIONS. Shape (..., 5).
 
     Arguments:
