@@ -20,6 +20,8 @@ import pytest
 import sympy
 
 from gen.contact import build_system
+from gen.geometry.surface import bind_abstract
+from gen.lie import analyze
 from gen.emit import write_tree_atomic
 from gen.pipeline import generate
 from gen.runtime import load_kernels
@@ -42,7 +44,10 @@ RANGES = {
     "sphere_on_plane": {"x_f": PLANE, "y_f": PLANE, "u_o": LATITUDE, "v_o": ANY, "psi": ANY},
     "sphere_on_sphere": {"u_f": LATITUDE, "v_f": ANY, "u_o": LATITUDE, "v_o": ANY, "psi": ANY},
     "torus_on_plane": {"x_f": PLANE, "y_f": PLANE, "u_o": ANY, "v_o": ELEVATION, "psi": ANY},
+    "chained_form": {"x1": PLANE, "x2": PLANE, "x3": PLANE, "x4": PLANE},
 }
+# phall_rhs(h, v) takes no state: tests/test_lie_systems.py checks it against THEORY §5.
+STATELESS = {"phall_rhs"}
 
 
 def check_close(a, b, what, tol=RTOL):
@@ -84,11 +89,22 @@ class Reference:
         self.shapes = {name: shape for name, (_, shape) in exprs.items()}
         self.shapes["rhs"] = (system.n,)
         self.fns = {name: sympy.lambdify(args, expr, modules="mpmath", cse=True) for name, (expr, _) in exprs.items()}
+        spec = load_spec(spec_path)
+        if spec.lie:
+            report = analyze(system, int(spec.lie.get("depth", 2)), spec.lie.get("basis"))
+            lie = {"hall_fields": sympy.Matrix.hstack(*report.fields)}
+            if report.extended_problem is None:
+                lie["extended_fields"] = sympy.Matrix.hstack(*[report.fields[i] for i in report.extended])
+            for name, matrix in lie.items():
+                self.shapes[name] = matrix.shape
+                self.fns[name] = _with_definitions(matrix, system, args)
         self.fns["rhs"] = sympy.lambdify(args + (tuple(u),), G * u, modules="mpmath", cse=True)
         self.kernels = tuple(self.fns)
 
     def __call__(self, name, x, p, u=None):
         """Kernel ``name`` at one point (x, p[, u]) as a float array of the kernel's shape."""
+        if math.prod(self.shapes[name]) == 0:  # e.g. no domain conditions (a system: spec)
+            return np.zeros(self.shapes[name])
         with mpmath.workdps(30):
             xs = [mpmath.mpf(float(v)) for v in x]
             ps = [mpmath.mpf(float(v)) for v in p]
@@ -96,6 +112,26 @@ class Reference:
             value = self.fns[name](*args)
             flat = [float(e) for e in (value if isinstance(value, mpmath.matrix) else [value])]
         return np.array(flat, dtype=float).reshape(self.shapes[name])
+
+
+def _with_definitions(matrix, system, args):
+    """mpmath function of (x, p) for a matrix whose abstract functions (form entries,
+    radii) are evaluated first as named definitions, as sympy gives them — the brackets'
+    fully substituted expressions would be needlessly huge."""
+    entries, definitions = bind_abstract(list(matrix), system.abstract)
+    names = list(args[0]) + list(args[1])
+    steps = []
+    for sym, value in definitions:
+        steps.append(sympy.lambdify(names, value, modules="mpmath"))
+        names.append(sym)
+    final = sympy.lambdify(names, entries, modules="mpmath", cse=True)
+
+    def fn(xs, ps):
+        values = list(xs) + list(ps)
+        for step in steps:
+            values.append(step(*values))
+        return mpmath.matrix(final(*values))
+    return fn
 
 
 @pytest.fixture(scope="module")
@@ -158,7 +194,7 @@ def test_modules_describe_the_model(name, reference, modules):
         assert k.INPUTS == ref.inputs
         assert k.PARAMS == ref.params
         assert k.DOMAIN_CONDITIONS == tuple(d.description for d in ref.system.domain)
-        assert set(k.KERNELS) == set(ref.kernels), f"{name}: kernels {k.KERNELS} vs model {ref.kernels}"
+        assert set(k.KERNELS) - STATELESS == set(ref.kernels), f"{name}: kernels {k.KERNELS} vs model {ref.kernels}"
     np.testing.assert_array_equal(np.array(k_ca.default_params(), float).reshape(-1),
                                   np.array(list(ref.params.values()), float))
 

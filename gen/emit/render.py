@@ -65,6 +65,7 @@ def _kernel_context(kernel, pool, printer):
         "shape_tuple": repr(tuple(kernel.shape)),
         # Kernels of the state check the domain first; domain_margins itself and kernels
         # without a state (phall_rhs) do not.
+        "has_p": any(a.name == "p" for a in kernel.args),
         "checked": kernel.name != "domain_margins" and any(a.name == "x" for a in kernel.args),
         "output_name": kernel.output_name,
         "unpack": unpack,

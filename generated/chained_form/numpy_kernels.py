@@ -26,6 +26,7 @@ CONTROLLABLE = True
 BASIS = ('g1', 'g2', '[g1,g2]', '[g1,[g1,g2]]')
 BASIS_INDEX = (0, 1, 2, 3)
 DOMAIN_TOLERANCE = 1e-9
+BLOCK = 4096  # points per block: keeps a kernel's temporaries in cache
 
 
 
@@ -38,6 +39,26 @@ def _batch(a, size, name):
     if a.ndim == 0 or a.shape[-1] != size:
         raise ValueError(f"{name} must have shape (..., {size}); got {a.shape}")
     return a
+
+
+def _blocked(block, shape, arrays, params, p_batch):
+    """Evaluate ``block`` over the broadcast batch in cache-sized blocks of BLOCK points.
+
+    Each block's arguments are transposed to contiguous rows (SIMD-friendly), its entries
+    computed batch-last and transposed into the (..., *shape) result, so temporaries stay
+    in cache however large the batch.
+    """
+    batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays), p_batch)
+    count = int(np.prod(batch, dtype=np.int64))
+    flat = [np.broadcast_to(a, batch + a.shape[-1:]).reshape(count, a.shape[-1]) for a in arrays]
+    columns = [v if np.ndim(v) == 0 else np.broadcast_to(v, batch).reshape(count) for v in params]
+    out = np.empty((count,) + shape)
+    rows = out.reshape(count, -1)
+    for start in range(0, count, BLOCK):
+        stop = min(start + BLOCK, count)
+        part = tuple(v if np.ndim(v) == 0 else v[start:stop] for v in columns)
+        rows[start:stop] = block(*(np.ascontiguousarray(a[start:stop].T) for a in flat), part).T
+    return out.reshape(batch + shape)
 
 
 def _params(p):
@@ -83,18 +104,23 @@ def vector_fields(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "vector_fields")
-    x2 = x[..., 1]
-    x3 = x[..., 2]
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (4, 2))
-    out[..., 0, 0] = 1
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = 1
-    out[..., 2, 0] = x2
-    out[..., 2, 1] = 0
-    out[..., 3, 0] = x3
-    out[..., 3, 1] = 0
+    return _blocked(_vector_fields_block, (4, 2), (x, ),
+params, p_batch)
+
+
+def _vector_fields_block(x, params):
+    """One block of vector_fields: arguments batch-last (size, B); returns the entries, shape (8, B)."""
+    x2 = x[1]
+    x3 = x[2]
+    out = np.empty((8, x.shape[1]))
+    out[0] = 1
+    out[1] = 0
+    out[2] = 0
+    out[3] = 1
+    out[4] = x2
+    out[5] = 0
+    out[6] = x3
+    out[7] = 0
     return out
 
 
@@ -111,16 +137,21 @@ def rhs(x, u, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "rhs")
-    x2 = x[..., 1]
-    x3 = x[..., 2]
-    u1 = u[..., 0]
-    u2 = u[..., 1]
-    batch = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], p_batch)
-    out = np.empty(batch + (4,))
-    out[..., 0] = u1
-    out[..., 1] = u2
-    out[..., 2] = u1*x2
-    out[..., 3] = u1*x3
+    return _blocked(_rhs_block, (4,), (x, u, ),
+params, p_batch)
+
+
+def _rhs_block(x, u, params):
+    """One block of rhs: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    x2 = x[1]
+    x3 = x[2]
+    u1 = u[0]
+    u2 = u[1]
+    out = np.empty((4, x.shape[1]))
+    out[0] = u1
+    out[1] = u2
+    out[2] = u1*x2
+    out[3] = u1*x3
     return out
 
 
@@ -133,8 +164,13 @@ def domain_margins(x, p=None, ):
     """
     x = _batch(x, 4, "x")
     params, p_batch = _params(p)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (0,))
+    return _blocked(_domain_margins_block, (0,), (x, ),
+params, p_batch)
+
+
+def _domain_margins_block(x, params):
+    """One block of domain_margins: arguments batch-last (size, B); returns the entries, shape (0, B)."""
+    out = np.empty((0, x.shape[1]))
     return out
 
 
@@ -149,42 +185,47 @@ def hall_fields(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "hall_fields")
-    x2 = x[..., 1]
-    x3 = x[..., 2]
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (4, 8))
-    out[..., 0, 0] = 1
-    out[..., 0, 1] = 0
-    out[..., 0, 2] = 0
-    out[..., 0, 3] = 0
-    out[..., 0, 4] = 0
-    out[..., 0, 5] = 0
-    out[..., 0, 6] = 0
-    out[..., 0, 7] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = 1
-    out[..., 1, 2] = 0
-    out[..., 1, 3] = 0
-    out[..., 1, 4] = 0
-    out[..., 1, 5] = 0
-    out[..., 1, 6] = 0
-    out[..., 1, 7] = 0
-    out[..., 2, 0] = x2
-    out[..., 2, 1] = 0
-    out[..., 2, 2] = -1
-    out[..., 2, 3] = 0
-    out[..., 2, 4] = 0
-    out[..., 2, 5] = 0
-    out[..., 2, 6] = 0
-    out[..., 2, 7] = 0
-    out[..., 3, 0] = x3
-    out[..., 3, 1] = 0
-    out[..., 3, 2] = 0
-    out[..., 3, 3] = 1
-    out[..., 3, 4] = 0
-    out[..., 3, 5] = 0
-    out[..., 3, 6] = 0
-    out[..., 3, 7] = 0
+    return _blocked(_hall_fields_block, (4, 8), (x, ),
+params, p_batch)
+
+
+def _hall_fields_block(x, params):
+    """One block of hall_fields: arguments batch-last (size, B); returns the entries, shape (32, B)."""
+    x2 = x[1]
+    x3 = x[2]
+    out = np.empty((32, x.shape[1]))
+    out[0] = 1
+    out[1] = 0
+    out[2] = 0
+    out[3] = 0
+    out[4] = 0
+    out[5] = 0
+    out[6] = 0
+    out[7] = 0
+    out[8] = 0
+    out[9] = 1
+    out[10] = 0
+    out[11] = 0
+    out[12] = 0
+    out[13] = 0
+    out[14] = 0
+    out[15] = 0
+    out[16] = x2
+    out[17] = 0
+    out[18] = -1
+    out[19] = 0
+    out[20] = 0
+    out[21] = 0
+    out[22] = 0
+    out[23] = 0
+    out[24] = x3
+    out[25] = 0
+    out[26] = 0
+    out[27] = 1
+    out[28] = 0
+    out[29] = 0
+    out[30] = 0
+    out[31] = 0
     return out
 
 
@@ -199,26 +240,31 @@ def extended_fields(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "extended_fields")
-    x2 = x[..., 1]
-    x3 = x[..., 2]
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (4, 4))
-    out[..., 0, 0] = 1
-    out[..., 0, 1] = 0
-    out[..., 0, 2] = 0
-    out[..., 0, 3] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = 1
-    out[..., 1, 2] = 0
-    out[..., 1, 3] = 0
-    out[..., 2, 0] = x2
-    out[..., 2, 1] = 0
-    out[..., 2, 2] = -1
-    out[..., 2, 3] = 0
-    out[..., 3, 0] = x3
-    out[..., 3, 1] = 0
-    out[..., 3, 2] = 0
-    out[..., 3, 3] = 1
+    return _blocked(_extended_fields_block, (4, 4), (x, ),
+params, p_batch)
+
+
+def _extended_fields_block(x, params):
+    """One block of extended_fields: arguments batch-last (size, B); returns the entries, shape (16, B)."""
+    x2 = x[1]
+    x3 = x[2]
+    out = np.empty((16, x.shape[1]))
+    out[0] = 1
+    out[1] = 0
+    out[2] = 0
+    out[3] = 0
+    out[4] = 0
+    out[5] = 1
+    out[6] = 0
+    out[7] = 0
+    out[8] = x2
+    out[9] = 0
+    out[10] = -1
+    out[11] = 0
+    out[12] = x3
+    out[13] = 0
+    out[14] = 0
+    out[15] = 1
     return out
 
 
@@ -231,29 +277,34 @@ def phall_rhs(h, v, ):
     """
     h = _batch(h, 8, "h")
     v = _batch(v, 8, "v")
-    h1 = h[..., 0]
-    h2 = h[..., 1]
-    v1 = v[..., 0]
-    v2 = v[..., 1]
-    v3 = v[..., 2]
-    v4 = v[..., 3]
-    v5 = v[..., 4]
-    v6 = v[..., 5]
-    v7 = v[..., 6]
-    v8 = v[..., 7]
+    return _blocked(_phall_rhs_block, (8,), (h, v, ),
+(), ())
+
+
+def _phall_rhs_block(h, v, params):
+    """One block of phall_rhs: arguments batch-last (size, B); returns the entries, shape (8, B)."""
+    h1 = h[0]
+    h2 = h[1]
+    v1 = v[0]
+    v2 = v[1]
+    v3 = v[2]
+    v4 = v[3]
+    v5 = v[4]
+    v6 = v[5]
+    v7 = v[6]
+    v8 = v[7]
     _t0 = h1*v2
     _t1 = h1*v3
     _t2 = (1/2)*(h1)**2
     _t3 = _t2*v2
     _t4 = (1/2)*(h2)**2
-    batch = np.broadcast_shapes(h.shape[:-1], v.shape[:-1])
-    out = np.empty(batch + (8,))
-    out[..., 0] = v1
-    out[..., 1] = v2
-    out[..., 2] = _t0 + v3
-    out[..., 3] = _t1 + _t3 + v4
-    out[..., 4] = _t0*h2 + h2*v3 + v5
-    out[..., 5] = _t2*v3 + (1/6)*(h1)**3*v2 + h1*v4 + v6
-    out[..., 6] = _t1*h2 + _t3*h2 + h1*v5 + h2*v4 + v7
-    out[..., 7] = _t0*_t4 + _t4*v3 + h2*v5 + v8
+    out = np.empty((8, h.shape[1]))
+    out[0] = v1
+    out[1] = v2
+    out[2] = _t0 + v3
+    out[3] = _t1 + _t3 + v4
+    out[4] = _t0*h2 + h2*v3 + v5
+    out[5] = _t2*v3 + (1/6)*(h1)**3*v2 + h1*v4 + v6
+    out[6] = _t1*h2 + _t3*h2 + h1*v5 + h2*v4 + v7
+    out[7] = _t0*_t4 + _t4*v3 + h2*v5 + v8
     return out

@@ -26,6 +26,7 @@ DOMAIN_CONDITIONS = (
 )
 KERNELS = ('vector_fields', 'rhs', 'domain_margins', 'position_finger_f', 'frame_finger_f', 'metric_form_finger_f', 'curvature_form_finger_f', 'torsion_form_finger_f', 'position_object', 'frame_object', 'metric_form_object', 'curvature_form_object', 'torsion_form_object')
 DOMAIN_TOLERANCE = 1e-9
+BLOCK = 4096  # points per block: keeps a kernel's temporaries in cache
 
 
 
@@ -38,6 +39,26 @@ def _batch(a, size, name):
     if a.ndim == 0 or a.shape[-1] != size:
         raise ValueError(f"{name} must have shape (..., {size}); got {a.shape}")
     return a
+
+
+def _blocked(block, shape, arrays, params, p_batch):
+    """Evaluate ``block`` over the broadcast batch in cache-sized blocks of BLOCK points.
+
+    Each block's arguments are transposed to contiguous rows (SIMD-friendly), its entries
+    computed batch-last and transposed into the (..., *shape) result, so temporaries stay
+    in cache however large the batch.
+    """
+    batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays), p_batch)
+    count = int(np.prod(batch, dtype=np.int64))
+    flat = [np.broadcast_to(a, batch + a.shape[-1:]).reshape(count, a.shape[-1]) for a in arrays]
+    columns = [v if np.ndim(v) == 0 else np.broadcast_to(v, batch).reshape(count) for v in params]
+    out = np.empty((count,) + shape)
+    rows = out.reshape(count, -1)
+    for start in range(0, count, BLOCK):
+        stop = min(start + BLOCK, count)
+        part = tuple(v if np.ndim(v) == 0 else v[start:stop] for v in columns)
+        rows[start:stop] = block(*(np.ascontiguousarray(a[start:stop].T) for a in flat), part).T
+    return out.reshape(batch + shape)
 
 
 def _params(p):
@@ -83,9 +104,15 @@ def vector_fields(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "vector_fields")
-    u_o = x[..., 2]
-    v_o = x[..., 3]
-    psi = x[..., 4]
+    return _blocked(_vector_fields_block, (5, 2), (x, ),
+params, p_batch)
+
+
+def _vector_fields_block(x, params):
+    """One block of vector_fields: arguments batch-last (size, B); returns the entries, shape (10, B)."""
+    u_o = x[2]
+    v_o = x[3]
+    psi = x[4]
     a = params[0]
     b = params[1]
     c = params[2]
@@ -171,18 +198,17 @@ def vector_fields(x, p=None, *, check=True):
     _t71 = _t70/M_o_11
     _t72 = K_o_11*_t61
     _t73 = K_o_22*T_o_1
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (5, 2))
-    out[..., 0, 0] = _t58*_t60
-    out[..., 0, 1] = -_t59*(K_o_11*_t62 + K_o_22*_t65 + _t63)
-    out[..., 1, 0] = _t59*(K_o_11*_t65 + K_o_22*_t62 - _t63)
-    out[..., 1, 1] = -_t58*_t60
-    out[..., 2, 0] = _t71*(M_o_12*_t66 - M_o_12*_t68 + M_o_22*_t67 - _t61*_t69)
-    out[..., 2, 1] = -_t71*(M_o_12*_t67 + M_o_12*_t72 + M_o_22*_t68 + _t64*_t69)
-    out[..., 3, 0] = _t70*(K_o_12*_t61 - _t66)
-    out[..., 3, 1] = _t70*(_t67 + _t72)
-    out[..., 4, 0] = _t59*(K_o_12*T_o_1*_t64 + K_o_12*T_o_2*_t61 - T_o_2*_t66 - _t61*_t73)
-    out[..., 4, 1] = _t59*(-T_o_1*_t68 + T_o_2*_t67 + T_o_2*_t72 - _t64*_t73)
+    out = np.empty((10, x.shape[1]))
+    out[0] = _t58*_t60
+    out[1] = -_t59*(K_o_11*_t62 + K_o_22*_t65 + _t63)
+    out[2] = _t59*(K_o_11*_t65 + K_o_22*_t62 - _t63)
+    out[3] = -_t58*_t60
+    out[4] = _t71*(M_o_12*_t66 - M_o_12*_t68 + M_o_22*_t67 - _t61*_t69)
+    out[5] = -_t71*(M_o_12*_t67 + M_o_12*_t72 + M_o_22*_t68 + _t64*_t69)
+    out[6] = _t70*(K_o_12*_t61 - _t66)
+    out[7] = _t70*(_t67 + _t72)
+    out[8] = _t59*(K_o_12*T_o_1*_t64 + K_o_12*T_o_2*_t61 - T_o_2*_t66 - _t61*_t73)
+    out[9] = _t59*(-T_o_1*_t68 + T_o_2*_t67 + T_o_2*_t72 - _t64*_t73)
     return out
 
 
@@ -199,11 +225,17 @@ def rhs(x, u, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "rhs")
-    u_o = x[..., 2]
-    v_o = x[..., 3]
-    psi = x[..., 4]
-    omega_x = u[..., 0]
-    omega_y = u[..., 1]
+    return _blocked(_rhs_block, (5,), (x, u, ),
+params, p_batch)
+
+
+def _rhs_block(x, u, params):
+    """One block of rhs: arguments batch-last (size, B); returns the entries, shape (5, B)."""
+    u_o = x[2]
+    v_o = x[3]
+    psi = x[4]
+    omega_x = u[0]
+    omega_y = u[1]
     a = params[0]
     b = params[1]
     c = params[2]
@@ -292,13 +324,12 @@ def rhs(x, u, p=None, *, check=True):
     _t74 = K_o_11*_t61
     _t75 = _t66*_t72
     _t76 = K_o_22*T_o_1
-    batch = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], p_batch)
-    out = np.empty(batch + (5,))
-    out[..., 0] = -_t64*(K_o_11*_t57 + K_o_22*_t62 + _t60) + (1/2)*_t65*_t66
-    out[..., 1] = -1/2*_t64*_t65 + _t66*(K_o_11*_t62 + K_o_22*_t57 - _t60)
-    out[..., 2] = -_t67*_t73*(M_o_12*_t68 + M_o_12*_t69 + M_o_22*_t70 + _t61*_t71) + _t67*_t75*(-M_o_12*_t70 + M_o_12*_t74 + M_o_22*_t69 - _t56*_t71)
-    out[..., 3] = _t73*(_t68 + _t69) + _t75*(K_o_12*_t56 - _t74)
-    out[..., 4] = _t64*(-T_o_1*_t70 + T_o_2*_t68 + T_o_2*_t69 - _t61*_t76) + _t66*(K_o_12*T_o_1*_t61 + K_o_12*T_o_2*_t56 - T_o_2*_t74 - _t56*_t76)
+    out = np.empty((5, x.shape[1]))
+    out[0] = -_t64*(K_o_11*_t57 + K_o_22*_t62 + _t60) + (1/2)*_t65*_t66
+    out[1] = -1/2*_t64*_t65 + _t66*(K_o_11*_t62 + K_o_22*_t57 - _t60)
+    out[2] = -_t67*_t73*(M_o_12*_t68 + M_o_12*_t69 + M_o_22*_t70 + _t61*_t71) + _t67*_t75*(-M_o_12*_t70 + M_o_12*_t74 + M_o_22*_t69 - _t56*_t71)
+    out[3] = _t73*(_t68 + _t69) + _t75*(K_o_12*_t56 - _t74)
+    out[4] = _t64*(-T_o_1*_t70 + T_o_2*_t68 + T_o_2*_t69 - _t61*_t76) + _t66*(K_o_12*T_o_1*_t61 + K_o_12*T_o_2*_t56 - T_o_2*_t74 - _t56*_t76)
     return out
 
 
@@ -311,8 +342,14 @@ def domain_margins(x, p=None, ):
     """
     x = _batch(x, 5, "x")
     params, p_batch = _params(p)
-    u_o = x[..., 2]
-    v_o = x[..., 3]
+    return _blocked(_domain_margins_block, (5,), (x, ),
+params, p_batch)
+
+
+def _domain_margins_block(x, params):
+    """One block of domain_margins: arguments batch-last (size, B); returns the entries, shape (5, B)."""
+    u_o = x[2]
+    v_o = x[3]
     a = params[0]
     b = params[1]
     c = params[2]
@@ -353,13 +390,12 @@ def domain_margins(x, p=None, ):
     K_o_22 = -_t30*(-2*_t1*_t23*_t28 + 2*_t1*_t23*_t3*_t5*_t7 - 1/16*_t1*_t5*(1 - np.cos(2*u_o))**2*(1 - np.cos(4*v_o)) - _t18 - _t19*_t20*(_t21)**4 - _t20*_t22*(_t6)**4 - _t24*_t25 - _t25*_t26 - 2*_t29)/(_t14**(3/2)*_t9)
     K_o_12 = _t2*_t21*_t30*_t6*(_t1 - _t5)/(_t0*_t1*_t17*_t5 + _t0*_t1*_t23*_t27*_t3*_t5*_t7 + (1/32)*_t0*_t19*_t32*_t33 + _t1*_t15*_t17*_t23 - _t1*_t18 + _t1*_t22*_t27*_t3*_t7 - _t1*_t29 - _t18*_t23*_t5 + _t19*_t23*_t27*_t3*_t5 - _t22*_t4*_t7 - _t24*_t28 - _t24*_t3*_t5 - _t26*_t28*_t7 - _t27*_t31 - 1/32*_t31*_t32*_t33)
     K_o_11 = _t30/(np.sqrt(_t14)*_t9)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (5,))
-    out[..., 0] = a
-    out[..., 1] = b
-    out[..., 2] = c
-    out[..., 3] = np.cos(u_o)
-    out[..., 4] = abs(K_o_11*K_o_22 - (K_o_12)**2)
+    out = np.empty((5, x.shape[1]))
+    out[0] = a
+    out[1] = b
+    out[2] = c
+    out[3] = np.cos(u_o)
+    out[4] = abs(K_o_11*K_o_22 - (K_o_12)**2)
     return out
 
 
@@ -374,13 +410,18 @@ def position_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "position_finger_f")
-    x_f = x[..., 0]
-    y_f = x[..., 1]
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3,))
-    out[..., 0] = x_f
-    out[..., 1] = y_f
-    out[..., 2] = 0
+    return _blocked(_position_finger_f_block, (3,), (x, ),
+params, p_batch)
+
+
+def _position_finger_f_block(x, params):
+    """One block of position_finger_f: arguments batch-last (size, B); returns the entries, shape (3, B)."""
+    x_f = x[0]
+    y_f = x[1]
+    out = np.empty((3, x.shape[1]))
+    out[0] = x_f
+    out[1] = y_f
+    out[2] = 0
     return out
 
 
@@ -395,17 +436,22 @@ def frame_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "frame_finger_f")
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3, 3))
-    out[..., 0, 0] = 1
-    out[..., 0, 1] = 0
-    out[..., 0, 2] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = 1
-    out[..., 1, 2] = 0
-    out[..., 2, 0] = 0
-    out[..., 2, 1] = 0
-    out[..., 2, 2] = 1
+    return _blocked(_frame_finger_f_block, (3, 3), (x, ),
+params, p_batch)
+
+
+def _frame_finger_f_block(x, params):
+    """One block of frame_finger_f: arguments batch-last (size, B); returns the entries, shape (9, B)."""
+    out = np.empty((9, x.shape[1]))
+    out[0] = 1
+    out[1] = 0
+    out[2] = 0
+    out[3] = 0
+    out[4] = 1
+    out[5] = 0
+    out[6] = 0
+    out[7] = 0
+    out[8] = 1
     return out
 
 
@@ -420,12 +466,17 @@ def metric_form_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "metric_form_finger_f")
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = 1
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = 1
+    return _blocked(_metric_form_finger_f_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _metric_form_finger_f_block(x, params):
+    """One block of metric_form_finger_f: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    out = np.empty((4, x.shape[1]))
+    out[0] = 1
+    out[1] = 0
+    out[2] = 0
+    out[3] = 1
     return out
 
 
@@ -440,12 +491,17 @@ def curvature_form_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "curvature_form_finger_f")
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = 0
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = 0
+    return _blocked(_curvature_form_finger_f_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _curvature_form_finger_f_block(x, params):
+    """One block of curvature_form_finger_f: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    out = np.empty((4, x.shape[1]))
+    out[0] = 0
+    out[1] = 0
+    out[2] = 0
+    out[3] = 0
     return out
 
 
@@ -460,10 +516,15 @@ def torsion_form_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "torsion_form_finger_f")
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (1, 2))
-    out[..., 0, 0] = 0
-    out[..., 0, 1] = 0
+    return _blocked(_torsion_form_finger_f_block, (1, 2), (x, ),
+params, p_batch)
+
+
+def _torsion_form_finger_f_block(x, params):
+    """One block of torsion_form_finger_f: arguments batch-last (size, B); returns the entries, shape (2, B)."""
+    out = np.empty((2, x.shape[1]))
+    out[0] = 0
+    out[1] = 0
     return out
 
 
@@ -478,17 +539,22 @@ def position_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "position_object")
-    u_o = x[..., 2]
-    v_o = x[..., 3]
+    return _blocked(_position_object_block, (3,), (x, ),
+params, p_batch)
+
+
+def _position_object_block(x, params):
+    """One block of position_object: arguments batch-last (size, B); returns the entries, shape (3, B)."""
+    u_o = x[2]
+    v_o = x[3]
     a = params[0]
     b = params[1]
     c = params[2]
     _t0 = np.cos(u_o)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3,))
-    out[..., 0] = _t0*a*np.cos(v_o)
-    out[..., 1] = -_t0*b*np.sin(v_o)
-    out[..., 2] = c*np.sin(u_o)
+    out = np.empty((3, x.shape[1]))
+    out[0] = _t0*a*np.cos(v_o)
+    out[1] = -_t0*b*np.sin(v_o)
+    out[2] = c*np.sin(u_o)
     return out
 
 
@@ -503,8 +569,14 @@ def frame_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "frame_object")
-    u_o = x[..., 2]
-    v_o = x[..., 3]
+    return _blocked(_frame_object_block, (3, 3), (x, ),
+params, p_batch)
+
+
+def _frame_object_block(x, params):
+    """One block of frame_object: arguments batch-last (size, B); returns the entries, shape (9, B)."""
+    u_o = x[2]
+    v_o = x[3]
     a = params[0]
     b = params[1]
     c = params[2]
@@ -533,17 +605,16 @@ def frame_object(x, p=None, *, check=True):
     _t22 = _t0*_t18
     _t23 = _t22*b
     _t24 = _t11*_t21
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3, 3))
-    out[..., 0, 0] = -_t0*_t12*a
-    out[..., 0, 1] = -_t15*_t16*_t20
-    out[..., 0, 2] = _t21*_t23
-    out[..., 1, 0] = _t10*_t12*b
-    out[..., 1, 1] = _t16*_t23*(_t2*_t6 - _t3 - _t6)
-    out[..., 1, 2] = -_t20*_t21
-    out[..., 2, 0] = _t24
-    out[..., 2, 1] = _t10*_t22*_t24*_t4*(-_t6 + _t9)
-    out[..., 2, 2] = _t19*_t4*b
+    out = np.empty((9, x.shape[1]))
+    out[0] = -_t0*_t12*a
+    out[1] = -_t15*_t16*_t20
+    out[2] = _t21*_t23
+    out[3] = _t10*_t12*b
+    out[4] = _t16*_t23*(_t2*_t6 - _t3 - _t6)
+    out[5] = -_t20*_t21
+    out[6] = _t24
+    out[7] = _t10*_t22*_t24*_t4*(-_t6 + _t9)
+    out[8] = _t19*_t4*b
     return out
 
 
@@ -558,8 +629,14 @@ def metric_form_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "metric_form_object")
-    u_o = x[..., 2]
-    v_o = x[..., 3]
+    return _blocked(_metric_form_object_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _metric_form_object_block(x, params):
+    """One block of metric_form_object: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    u_o = x[2]
+    v_o = x[3]
     a = params[0]
     b = params[1]
     c = params[2]
@@ -577,12 +654,11 @@ def metric_form_object(x, p=None, *, check=True):
     _t11 = np.sqrt((_t10)**2*_t4*_t9 + _t2 + _t4*_t8)
     _t12 = _t0/_t11
     _t13 = _t5*_t9
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = _t11
-    out[..., 0, 1] = _t10*_t12*_t3*_t6*(_t5 - _t9)
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = _t12*np.sqrt(-_t1*_t13 + _t13 + _t2*_t5 + _t2*_t7*_t9 - _t2*_t8)
+    out = np.empty((4, x.shape[1]))
+    out[0] = _t11
+    out[1] = _t10*_t12*_t3*_t6*(_t5 - _t9)
+    out[2] = 0
+    out[3] = _t12*np.sqrt(-_t1*_t13 + _t13 + _t2*_t5 + _t2*_t7*_t9 - _t2*_t8)
     return out
 
 
@@ -597,8 +673,14 @@ def curvature_form_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "curvature_form_object")
-    u_o = x[..., 2]
-    v_o = x[..., 3]
+    return _blocked(_curvature_form_object_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _curvature_form_object_block(x, params):
+    """One block of curvature_form_object: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    u_o = x[2]
+    v_o = x[3]
     a = params[0]
     b = params[1]
     c = params[2]
@@ -638,12 +720,11 @@ def curvature_form_object(x, p=None, *, check=True):
     _t33 = _t15*_t2*_t23*_t7*(_t1 - _t6)/(_t0*_t1*_t18*_t6 + _t0*_t1*_t20*_t24*_t3*_t6*_t8 + (1/32)*_t0*_t26*_t31*_t32 + _t1*_t16*_t18*_t24 - _t1*_t19 + _t1*_t20*_t22*_t3*_t8 - _t10*_t12*_t20 - _t10*_t22 - _t19*_t25 - _t20*_t21 + _t20*_t24*_t26*_t3*_t6 - 1/32*_t21*_t31*_t32 - _t24*_t26*_t28 - _t25*_t27 - _t28*_t30)
     _t34 = (_t2)**4
     _t35 = 2*_t20
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = _t15/(_t11*np.sqrt(_t14))
-    out[..., 0, 1] = _t33
-    out[..., 1, 0] = _t33
-    out[..., 1, 1] = -_t15*(-_t0*_t24*_t35*_t4 + 2*_t1*_t24*_t3*_t6*_t8 - 1/16*_t1*_t6*(1 - np.cos(2*u_o))**2*(1 - np.cos(4*v_o)) - _t13*_t35 - _t19 - _t22*_t34*(_t7)**4 - (_t23)**4*_t26*_t34 - _t27*_t29 - _t3*_t30)/(_t11*_t14**(3/2))
+    out = np.empty((4, x.shape[1]))
+    out[0] = _t15/(_t11*np.sqrt(_t14))
+    out[1] = _t33
+    out[2] = _t33
+    out[3] = -_t15*(-_t0*_t24*_t35*_t4 + 2*_t1*_t24*_t3*_t6*_t8 - 1/16*_t1*_t6*(1 - np.cos(2*u_o))**2*(1 - np.cos(4*v_o)) - _t13*_t35 - _t19 - _t22*_t34*(_t7)**4 - (_t23)**4*_t26*_t34 - _t27*_t29 - _t3*_t30)/(_t11*_t14**(3/2))
     return out
 
 
@@ -658,8 +739,14 @@ def torsion_form_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "torsion_form_object")
-    u_o = x[..., 2]
-    v_o = x[..., 3]
+    return _blocked(_torsion_form_object_block, (1, 2), (x, ),
+params, p_batch)
+
+
+def _torsion_form_object_block(x, params):
+    """One block of torsion_form_object: arguments batch-last (size, B); returns the entries, shape (2, B)."""
+    u_o = x[2]
+    v_o = x[3]
     a = params[0]
     b = params[1]
     c = params[2]
@@ -691,8 +778,7 @@ def torsion_form_object(x, p=None, *, check=True):
     _t25 = _t2*_t6 - _t3 - _t6
     _t26 = (_t0*_t16*_t17*_t19*_t5/np.sqrt(_t13) + _t1*_t10*_t11*_t16*_t23*_t25*_t7 - _t19*_t22*_t24)/_t13
     _t27 = _t24*_t4
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (1, 2))
-    out[..., 0, 0] = _t26
-    out[..., 0, 1] = -_t16*_t17*_t18*_t26*_t4 + _t16*(_t12*_t22*_t27 + _t15*_t25*_t27)/_t1
+    out = np.empty((2, x.shape[1]))
+    out[0] = _t26
+    out[1] = -_t16*_t17*_t18*_t26*_t4 + _t16*(_t12*_t22*_t27 + _t15*_t25*_t27)/_t1
     return out

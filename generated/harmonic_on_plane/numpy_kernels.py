@@ -29,6 +29,7 @@ CONTROLLABLE = True
 BASIS = ('g1', 'g2', '[g1,g2]', '[g1,[g1,g2]]', '[g2,[g1,g2]]')
 BASIS_INDEX = (0, 1, 2, 3, 4)
 DOMAIN_TOLERANCE = 1e-9
+BLOCK = 4096  # points per block: keeps a kernel's temporaries in cache
 
 _C0 = 0.28209479177387814
 _C1 = -0.031539156525252
@@ -46,6 +47,26 @@ def _batch(a, size, name):
     if a.ndim == 0 or a.shape[-1] != size:
         raise ValueError(f"{name} must have shape (..., {size}); got {a.shape}")
     return a
+
+
+def _blocked(block, shape, arrays, params, p_batch):
+    """Evaluate ``block`` over the broadcast batch in cache-sized blocks of BLOCK points.
+
+    Each block's arguments are transposed to contiguous rows (SIMD-friendly), its entries
+    computed batch-last and transposed into the (..., *shape) result, so temporaries stay
+    in cache however large the batch.
+    """
+    batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays), p_batch)
+    count = int(np.prod(batch, dtype=np.int64))
+    flat = [np.broadcast_to(a, batch + a.shape[-1:]).reshape(count, a.shape[-1]) for a in arrays]
+    columns = [v if np.ndim(v) == 0 else np.broadcast_to(v, batch).reshape(count) for v in params]
+    out = np.empty((count,) + shape)
+    rows = out.reshape(count, -1)
+    for start in range(0, count, BLOCK):
+        stop = min(start + BLOCK, count)
+        part = tuple(v if np.ndim(v) == 0 else v[start:stop] for v in columns)
+        rows[start:stop] = block(*(np.ascontiguousarray(a[start:stop].T) for a in flat), part).T
+    return out.reshape(batch + shape)
 
 
 def _params(p):
@@ -91,8 +112,14 @@ def vector_fields(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "vector_fields")
-    v_o = x[..., 3]
-    psi = x[..., 4]
+    return _blocked(_vector_fields_block, (5, 2), (x, ),
+params, p_batch)
+
+
+def _vector_fields_block(x, params):
+    """One block of vector_fields: arguments batch-last (size, B); returns the entries, shape (10, B)."""
+    v_o = x[3]
+    psi = x[4]
     _t0 = np.sin(v_o)
     _t1 = _C2*_t0
     _t2 = (1/5)*_C3
@@ -124,18 +151,17 @@ def vector_fields(x, p=None, *, check=True):
     _t21 = _t13/(rho_o*np.cos(v_o))
     _t22 = _t14/M_o_22
     _t23 = T_o_1*_t13
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (5, 2))
-    out[..., 0, 0] = _t12*_t16
-    out[..., 0, 1] = -_t15*(K_o_11*_t18 + K_o_22*_t20)
-    out[..., 1, 0] = _t15*(K_o_11*_t20 + K_o_22*_t18)
-    out[..., 1, 1] = -_t12*_t16
-    out[..., 2, 0] = -_t17*_t21
-    out[..., 2, 1] = -_t19*_t21
-    out[..., 3, 0] = -_t19*_t22
-    out[..., 3, 1] = _t17*_t22
-    out[..., 4, 0] = -_t17*_t23
-    out[..., 4, 1] = -_t19*_t23
+    out = np.empty((10, x.shape[1]))
+    out[0] = _t12*_t16
+    out[1] = -_t15*(K_o_11*_t18 + K_o_22*_t20)
+    out[2] = _t15*(K_o_11*_t20 + K_o_22*_t18)
+    out[3] = -_t12*_t16
+    out[4] = -_t17*_t21
+    out[5] = -_t19*_t21
+    out[6] = -_t19*_t22
+    out[7] = _t17*_t22
+    out[8] = -_t17*_t23
+    out[9] = -_t19*_t23
     return out
 
 
@@ -152,10 +178,16 @@ def rhs(x, u, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "rhs")
-    v_o = x[..., 3]
-    psi = x[..., 4]
-    omega_x = u[..., 0]
-    omega_y = u[..., 1]
+    return _blocked(_rhs_block, (5,), (x, u, ),
+params, p_batch)
+
+
+def _rhs_block(x, u, params):
+    """One block of rhs: arguments batch-last (size, B); returns the entries, shape (5, B)."""
+    v_o = x[3]
+    psi = x[4]
+    omega_x = u[0]
+    omega_y = u[1]
     _t0 = np.sin(v_o)
     _t1 = _C2*_t0
     _t2 = (1/5)*_C3
@@ -191,13 +223,12 @@ def rhs(x, u, p=None, *, check=True):
     _t25 = _t20*omega_y
     _t26 = 1/(M_o_22)
     _t27 = T_o_1*_t13
-    batch = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], p_batch)
-    out = np.empty(batch + (5,))
-    out[..., 0] = _t12*_t16*_t17 - _t22*(K_o_11*_t19 + K_o_22*_t21)
-    out[..., 1] = -_t12*_t17*_t22 + _t16*(K_o_11*_t21 + K_o_22*_t19)
-    out[..., 2] = -_t23*_t24 - _t24*_t25
-    out[..., 3] = _t14*_t18*_t26*omega_y - _t14*_t20*_t26*omega_x
-    out[..., 4] = -_t23*_t27 - _t25*_t27
+    out = np.empty((5, x.shape[1]))
+    out[0] = _t12*_t16*_t17 - _t22*(K_o_11*_t19 + K_o_22*_t21)
+    out[1] = -_t12*_t17*_t22 + _t16*(K_o_11*_t21 + K_o_22*_t19)
+    out[2] = -_t23*_t24 - _t24*_t25
+    out[3] = _t14*_t18*_t26*omega_y - _t14*_t20*_t26*omega_x
+    out[4] = -_t23*_t27 - _t25*_t27
     return out
 
 
@@ -210,7 +241,13 @@ def domain_margins(x, p=None, ):
     """
     x = _batch(x, 5, "x")
     params, p_batch = _params(p)
-    v_o = x[..., 3]
+    return _blocked(_domain_margins_block, (3,), (x, ),
+params, p_batch)
+
+
+def _domain_margins_block(x, params):
+    """One block of domain_margins: arguments batch-last (size, B); returns the entries, shape (3, B)."""
+    v_o = x[3]
     _t0 = np.sin(v_o)
     _t1 = _C2*_t0
     _t2 = (1/5)*_C3
@@ -227,11 +264,10 @@ def domain_margins(x, p=None, ):
     K_o_22 = (2*_t6 + _t7 - d_rho_o__v_o_v_o*rho_o)/_t8**(3/2)
     K_o_11 = (1/2)*(d_rho_o__v_o*np.sin(_t9) + rho_o*np.cos(_t9) + rho_o)/(np.sqrt(_t8)*rho_o*(np.cos(v_o))**2)
     _t10 = np.sin(v_o)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3,))
-    out[..., 0] = _C0 + _C1 + (1/5)*_C2*_C3*_t10 + (3/40)*_C3*_C4*(_t10)**2
-    out[..., 1] = np.cos(v_o)
-    out[..., 2] = abs(K_o_11*K_o_22)
+    out = np.empty((3, x.shape[1]))
+    out[0] = _C0 + _C1 + (1/5)*_C2*_C3*_t10 + (3/40)*_C3*_C4*(_t10)**2
+    out[1] = np.cos(v_o)
+    out[2] = abs(K_o_11*K_o_22)
     return out
 
 
@@ -246,13 +282,18 @@ def position_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "position_finger_f")
-    x_f = x[..., 0]
-    y_f = x[..., 1]
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3,))
-    out[..., 0] = x_f
-    out[..., 1] = y_f
-    out[..., 2] = 0
+    return _blocked(_position_finger_f_block, (3,), (x, ),
+params, p_batch)
+
+
+def _position_finger_f_block(x, params):
+    """One block of position_finger_f: arguments batch-last (size, B); returns the entries, shape (3, B)."""
+    x_f = x[0]
+    y_f = x[1]
+    out = np.empty((3, x.shape[1]))
+    out[0] = x_f
+    out[1] = y_f
+    out[2] = 0
     return out
 
 
@@ -267,17 +308,22 @@ def frame_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "frame_finger_f")
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3, 3))
-    out[..., 0, 0] = 1
-    out[..., 0, 1] = 0
-    out[..., 0, 2] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = 1
-    out[..., 1, 2] = 0
-    out[..., 2, 0] = 0
-    out[..., 2, 1] = 0
-    out[..., 2, 2] = 1
+    return _blocked(_frame_finger_f_block, (3, 3), (x, ),
+params, p_batch)
+
+
+def _frame_finger_f_block(x, params):
+    """One block of frame_finger_f: arguments batch-last (size, B); returns the entries, shape (9, B)."""
+    out = np.empty((9, x.shape[1]))
+    out[0] = 1
+    out[1] = 0
+    out[2] = 0
+    out[3] = 0
+    out[4] = 1
+    out[5] = 0
+    out[6] = 0
+    out[7] = 0
+    out[8] = 1
     return out
 
 
@@ -292,12 +338,17 @@ def metric_form_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "metric_form_finger_f")
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = 1
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = 1
+    return _blocked(_metric_form_finger_f_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _metric_form_finger_f_block(x, params):
+    """One block of metric_form_finger_f: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    out = np.empty((4, x.shape[1]))
+    out[0] = 1
+    out[1] = 0
+    out[2] = 0
+    out[3] = 1
     return out
 
 
@@ -312,12 +363,17 @@ def curvature_form_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "curvature_form_finger_f")
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = 0
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = 0
+    return _blocked(_curvature_form_finger_f_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _curvature_form_finger_f_block(x, params):
+    """One block of curvature_form_finger_f: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    out = np.empty((4, x.shape[1]))
+    out[0] = 0
+    out[1] = 0
+    out[2] = 0
+    out[3] = 0
     return out
 
 
@@ -332,10 +388,15 @@ def torsion_form_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "torsion_form_finger_f")
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (1, 2))
-    out[..., 0, 0] = 0
-    out[..., 0, 1] = 0
+    return _blocked(_torsion_form_finger_f_block, (1, 2), (x, ),
+params, p_batch)
+
+
+def _torsion_form_finger_f_block(x, params):
+    """One block of torsion_form_finger_f: arguments batch-last (size, B); returns the entries, shape (2, B)."""
+    out = np.empty((2, x.shape[1]))
+    out[0] = 0
+    out[1] = 0
     return out
 
 
@@ -350,16 +411,21 @@ def position_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "position_object")
-    u_o = x[..., 2]
-    v_o = x[..., 3]
+    return _blocked(_position_object_block, (3,), (x, ),
+params, p_batch)
+
+
+def _position_object_block(x, params):
+    """One block of position_object: arguments batch-last (size, B); returns the entries, shape (3, B)."""
+    u_o = x[2]
+    v_o = x[3]
     _t0 = np.sin(v_o)
     rho_o = _C0 + _C1 + (1/5)*_C2*_C3*_t0 + (3/40)*_C3*_C4*(_t0)**2
     _t1 = rho_o*np.cos(v_o)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3,))
-    out[..., 0] = _t1*np.cos(u_o)
-    out[..., 1] = _t1*np.sin(u_o)
-    out[..., 2] = rho_o*np.sin(v_o)
+    out = np.empty((3, x.shape[1]))
+    out[0] = _t1*np.cos(u_o)
+    out[1] = _t1*np.sin(u_o)
+    out[2] = rho_o*np.sin(v_o)
     return out
 
 
@@ -374,8 +440,14 @@ def frame_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "frame_object")
-    u_o = x[..., 2]
-    v_o = x[..., 3]
+    return _blocked(_frame_object_block, (3, 3), (x, ),
+params, p_batch)
+
+
+def _frame_object_block(x, params):
+    """One block of frame_object: arguments batch-last (size, B); returns the entries, shape (9, B)."""
+    u_o = x[2]
+    v_o = x[3]
     _t0 = np.sin(v_o)
     _t1 = _C3*_t0
     _t2 = (1/5)*_C2
@@ -390,17 +462,16 @@ def frame_object(x, p=None, *, check=True):
     _t9 = _t7*d_rho_o__v_o - _t8*rho_o
     _t10 = _t6*_t9
     _t11 = _t6*(_t7*rho_o + _t8*d_rho_o__v_o)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3, 3))
-    out[..., 0, 0] = -_t4
-    out[..., 0, 1] = _t10*_t5
-    out[..., 0, 2] = _t11*_t5
-    out[..., 1, 0] = _t5
-    out[..., 1, 1] = _t10*_t4
-    out[..., 1, 2] = _t11*_t4
-    out[..., 2, 0] = 0
-    out[..., 2, 1] = _t11
-    out[..., 2, 2] = -_t6*_t9
+    out = np.empty((9, x.shape[1]))
+    out[0] = -_t4
+    out[1] = _t10*_t5
+    out[2] = _t11*_t5
+    out[3] = _t5
+    out[4] = _t10*_t4
+    out[5] = _t11*_t4
+    out[6] = 0
+    out[7] = _t11
+    out[8] = -_t6*_t9
     return out
 
 
@@ -415,19 +486,24 @@ def metric_form_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "metric_form_object")
-    v_o = x[..., 3]
+    return _blocked(_metric_form_object_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _metric_form_object_block(x, params):
+    """One block of metric_form_object: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    v_o = x[3]
     _t0 = np.sin(v_o)
     _t1 = _C3*_t0
     _t2 = (1/5)*_C2
     _t3 = np.cos(v_o)
     rho_o = _C0 + _C1 + (3/40)*_C3*_C4*(_t0)**2 + _t1*_t2
     d_rho_o__v_o = _C3*_t2*_t3 + (3/20)*_C4*_t1*_t3
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = rho_o*np.cos(v_o)
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = np.sqrt((d_rho_o__v_o)**2 + (rho_o)**2)
+    out = np.empty((4, x.shape[1]))
+    out[0] = rho_o*np.cos(v_o)
+    out[1] = 0
+    out[2] = 0
+    out[3] = np.sqrt((d_rho_o__v_o)**2 + (rho_o)**2)
     return out
 
 
@@ -442,7 +518,13 @@ def curvature_form_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "curvature_form_object")
-    v_o = x[..., 3]
+    return _blocked(_curvature_form_object_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _curvature_form_object_block(x, params):
+    """One block of curvature_form_object: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    v_o = x[3]
     _t0 = np.sin(v_o)
     _t1 = _C2*_t0
     _t2 = (1/5)*_C3
@@ -456,12 +538,11 @@ def curvature_form_object(x, p=None, *, check=True):
     _t7 = (rho_o)**2
     _t8 = _t6 + _t7
     _t9 = 2*v_o
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = (1/2)*(d_rho_o__v_o*np.sin(_t9) + rho_o*np.cos(_t9) + rho_o)/(np.sqrt(_t8)*rho_o*(np.cos(v_o))**2)
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = (2*_t6 + _t7 - d_rho_o__v_o_v_o*rho_o)/_t8**(3/2)
+    out = np.empty((4, x.shape[1]))
+    out[0] = (1/2)*(d_rho_o__v_o*np.sin(_t9) + rho_o*np.cos(_t9) + rho_o)/(np.sqrt(_t8)*rho_o*(np.cos(v_o))**2)
+    out[1] = 0
+    out[2] = 0
+    out[3] = (2*_t6 + _t7 - d_rho_o__v_o_v_o*rho_o)/_t8**(3/2)
     return out
 
 
@@ -476,17 +557,22 @@ def torsion_form_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "torsion_form_object")
-    v_o = x[..., 3]
+    return _blocked(_torsion_form_object_block, (1, 2), (x, ),
+params, p_batch)
+
+
+def _torsion_form_object_block(x, params):
+    """One block of torsion_form_object: arguments batch-last (size, B); returns the entries, shape (2, B)."""
+    v_o = x[3]
     _t0 = np.sin(v_o)
     _t1 = _C3*_t0
     _t2 = (1/5)*_C2
     _t3 = np.cos(v_o)
     rho_o = _C0 + _C1 + (3/40)*_C3*_C4*(_t0)**2 + _t1*_t2
     d_rho_o__v_o = _C3*_t2*_t3 + (3/20)*_C4*_t1*_t3
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (1, 2))
-    out[..., 0, 0] = (-d_rho_o__v_o + rho_o*np.tan(v_o))/(rho_o*np.sqrt((d_rho_o__v_o)**2 + (rho_o)**2))
-    out[..., 0, 1] = 0
+    out = np.empty((2, x.shape[1]))
+    out[0] = (-d_rho_o__v_o + rho_o*np.tan(v_o))/(rho_o*np.sqrt((d_rho_o__v_o)**2 + (rho_o)**2))
+    out[1] = 0
     return out
 
 
@@ -501,8 +587,14 @@ def hall_fields(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "hall_fields")
-    v_o = x[..., 3]
-    psi = x[..., 4]
+    return _blocked(_hall_fields_block, (5, 5), (x, ),
+params, p_batch)
+
+
+def _hall_fields_block(x, params):
+    """One block of hall_fields: arguments batch-last (size, B); returns the entries, shape (25, B)."""
+    v_o = x[3]
+    psi = x[4]
     _t0 = np.sin(v_o)
     _t1 = _C2*_t0
     _t2 = (1/5)*_C3
@@ -635,33 +727,32 @@ def hall_fields(x, p=None, *, check=True):
     _t115 = _t73*_t77
     _t116 = T_o_1*_t56
     _t117 = -_t111*_t78 - _t112*_t79 + _t57*_t68*_t69*(K_o_11*d_T_o_1__v_o_v_o - K_o_22*_t75*d_M_o_22__v_o - M_o_22*_t75*d_K_o_22__v_o - T_o_1*d_K_o_11__v_o_v_o - 2*_t65*d_T_o_1__v_o) - _t78*_t82
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (5, 5))
-    out[..., 0, 0] = _t54*_t59
-    out[..., 0, 1] = -_t58*(K_o_11*_t61 + K_o_22*_t63)
-    out[..., 0, 2] = _t67*_t68*_t71
-    out[..., 0, 3] = T_o_1*_t57*_t61*_t67*_t69*_t72 - _t54*_t81 - _t71*_t92
-    out[..., 0, 4] = T_o_1*_t60*_t87 + _t80*_t94 + _t92*_t95
-    out[..., 1, 0] = _t58*(K_o_11*_t63 + K_o_22*_t61)
-    out[..., 1, 1] = _t59*_t96
-    out[..., 1, 2] = _t66*_t68*_t95
-    out[..., 1, 3] = -T_o_1*_t71*_t72*_t97 - _t100*_t71 + _t80*_t94
-    out[..., 1, 4] = -T_o_1*_t63*_t70*_t99 + _t100*_t57*_t60*_t69 - _t81*_t96
-    out[..., 2, 0] = -_t105*_t60
-    out[..., 2, 1] = -_t105*_t62
-    out[..., 2, 2] = _t103*_t107*_t108*_t109
-    out[..., 2, 3] = _t101*_t103*_t57*_t62*_t69*_t72*_t78 - _t114*_t71
-    out[..., 2, 4] = -_t104*_t79*_t95 + _t114*_t95
-    out[..., 3, 0] = -_t71
-    out[..., 3, 1] = _t95
-    out[..., 3, 2] = 0
-    out[..., 3, 3] = _t115*_t98
-    out[..., 3, 4] = _t115*_t84
-    out[..., 4, 0] = -_t116*_t60
-    out[..., 4, 1] = -_t116*_t62
-    out[..., 4, 2] = _t109*_t78
-    out[..., 4, 3] = T_o_1*_t57*_t62*_t69*_t72*_t78 - _t117*_t71
-    out[..., 4, 4] = -T_o_1*_t79*_t95 + _t117*_t95
+    out = np.empty((25, x.shape[1]))
+    out[0] = _t54*_t59
+    out[1] = -_t58*(K_o_11*_t61 + K_o_22*_t63)
+    out[2] = _t67*_t68*_t71
+    out[3] = T_o_1*_t57*_t61*_t67*_t69*_t72 - _t54*_t81 - _t71*_t92
+    out[4] = T_o_1*_t60*_t87 + _t80*_t94 + _t92*_t95
+    out[5] = _t58*(K_o_11*_t63 + K_o_22*_t61)
+    out[6] = _t59*_t96
+    out[7] = _t66*_t68*_t95
+    out[8] = -T_o_1*_t71*_t72*_t97 - _t100*_t71 + _t80*_t94
+    out[9] = -T_o_1*_t63*_t70*_t99 + _t100*_t57*_t60*_t69 - _t81*_t96
+    out[10] = -_t105*_t60
+    out[11] = -_t105*_t62
+    out[12] = _t103*_t107*_t108*_t109
+    out[13] = _t101*_t103*_t57*_t62*_t69*_t72*_t78 - _t114*_t71
+    out[14] = -_t104*_t79*_t95 + _t114*_t95
+    out[15] = -_t71
+    out[16] = _t95
+    out[17] = 0
+    out[18] = _t115*_t98
+    out[19] = _t115*_t84
+    out[20] = -_t116*_t60
+    out[21] = -_t116*_t62
+    out[22] = _t109*_t78
+    out[23] = T_o_1*_t57*_t62*_t69*_t72*_t78 - _t117*_t71
+    out[24] = -T_o_1*_t79*_t95 + _t117*_t95
     return out
 
 
@@ -676,8 +767,14 @@ def extended_fields(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "extended_fields")
-    v_o = x[..., 3]
-    psi = x[..., 4]
+    return _blocked(_extended_fields_block, (5, 5), (x, ),
+params, p_batch)
+
+
+def _extended_fields_block(x, params):
+    """One block of extended_fields: arguments batch-last (size, B); returns the entries, shape (25, B)."""
+    v_o = x[3]
+    psi = x[4]
     _t0 = np.sin(v_o)
     _t1 = _C2*_t0
     _t2 = (1/5)*_C3
@@ -810,33 +907,32 @@ def extended_fields(x, p=None, *, check=True):
     _t115 = _t73*_t77
     _t116 = T_o_1*_t56
     _t117 = -_t111*_t78 - _t112*_t79 + _t57*_t68*_t69*(K_o_11*d_T_o_1__v_o_v_o - K_o_22*_t75*d_M_o_22__v_o - M_o_22*_t75*d_K_o_22__v_o - T_o_1*d_K_o_11__v_o_v_o - 2*_t65*d_T_o_1__v_o) - _t78*_t82
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (5, 5))
-    out[..., 0, 0] = _t54*_t59
-    out[..., 0, 1] = -_t58*(K_o_11*_t61 + K_o_22*_t63)
-    out[..., 0, 2] = _t67*_t68*_t71
-    out[..., 0, 3] = T_o_1*_t57*_t61*_t67*_t69*_t72 - _t54*_t81 - _t71*_t92
-    out[..., 0, 4] = T_o_1*_t60*_t87 + _t80*_t94 + _t92*_t95
-    out[..., 1, 0] = _t58*(K_o_11*_t63 + K_o_22*_t61)
-    out[..., 1, 1] = _t59*_t96
-    out[..., 1, 2] = _t66*_t68*_t95
-    out[..., 1, 3] = -T_o_1*_t71*_t72*_t97 - _t100*_t71 + _t80*_t94
-    out[..., 1, 4] = -T_o_1*_t63*_t70*_t99 + _t100*_t57*_t60*_t69 - _t81*_t96
-    out[..., 2, 0] = -_t105*_t60
-    out[..., 2, 1] = -_t105*_t62
-    out[..., 2, 2] = _t103*_t107*_t108*_t109
-    out[..., 2, 3] = _t101*_t103*_t57*_t62*_t69*_t72*_t78 - _t114*_t71
-    out[..., 2, 4] = -_t104*_t79*_t95 + _t114*_t95
-    out[..., 3, 0] = -_t71
-    out[..., 3, 1] = _t95
-    out[..., 3, 2] = 0
-    out[..., 3, 3] = _t115*_t98
-    out[..., 3, 4] = _t115*_t84
-    out[..., 4, 0] = -_t116*_t60
-    out[..., 4, 1] = -_t116*_t62
-    out[..., 4, 2] = _t109*_t78
-    out[..., 4, 3] = T_o_1*_t57*_t62*_t69*_t72*_t78 - _t117*_t71
-    out[..., 4, 4] = -T_o_1*_t79*_t95 + _t117*_t95
+    out = np.empty((25, x.shape[1]))
+    out[0] = _t54*_t59
+    out[1] = -_t58*(K_o_11*_t61 + K_o_22*_t63)
+    out[2] = _t67*_t68*_t71
+    out[3] = T_o_1*_t57*_t61*_t67*_t69*_t72 - _t54*_t81 - _t71*_t92
+    out[4] = T_o_1*_t60*_t87 + _t80*_t94 + _t92*_t95
+    out[5] = _t58*(K_o_11*_t63 + K_o_22*_t61)
+    out[6] = _t59*_t96
+    out[7] = _t66*_t68*_t95
+    out[8] = -T_o_1*_t71*_t72*_t97 - _t100*_t71 + _t80*_t94
+    out[9] = -T_o_1*_t63*_t70*_t99 + _t100*_t57*_t60*_t69 - _t81*_t96
+    out[10] = -_t105*_t60
+    out[11] = -_t105*_t62
+    out[12] = _t103*_t107*_t108*_t109
+    out[13] = _t101*_t103*_t57*_t62*_t69*_t72*_t78 - _t114*_t71
+    out[14] = -_t104*_t79*_t95 + _t114*_t95
+    out[15] = -_t71
+    out[16] = _t95
+    out[17] = 0
+    out[18] = _t115*_t98
+    out[19] = _t115*_t84
+    out[20] = -_t116*_t60
+    out[21] = -_t116*_t62
+    out[22] = _t109*_t78
+    out[23] = T_o_1*_t57*_t62*_t69*_t72*_t78 - _t117*_t71
+    out[24] = -T_o_1*_t79*_t95 + _t117*_t95
     return out
 
 
@@ -849,19 +945,24 @@ def phall_rhs(h, v, ):
     """
     h = _batch(h, 5, "h")
     v = _batch(v, 5, "v")
-    h1 = h[..., 0]
-    h2 = h[..., 1]
-    v1 = v[..., 0]
-    v2 = v[..., 1]
-    v3 = v[..., 2]
-    v4 = v[..., 3]
-    v5 = v[..., 4]
+    return _blocked(_phall_rhs_block, (5,), (h, v, ),
+(), ())
+
+
+def _phall_rhs_block(h, v, params):
+    """One block of phall_rhs: arguments batch-last (size, B); returns the entries, shape (5, B)."""
+    h1 = h[0]
+    h2 = h[1]
+    v1 = v[0]
+    v2 = v[1]
+    v3 = v[2]
+    v4 = v[3]
+    v5 = v[4]
     _t0 = h1*v2
-    batch = np.broadcast_shapes(h.shape[:-1], v.shape[:-1])
-    out = np.empty(batch + (5,))
-    out[..., 0] = v1
-    out[..., 1] = v2
-    out[..., 2] = _t0 + v3
-    out[..., 3] = (1/2)*(h1)**2*v2 + h1*v3 + v4
-    out[..., 4] = _t0*h2 + h2*v3 + v5
+    out = np.empty((5, h.shape[1]))
+    out[0] = v1
+    out[1] = v2
+    out[2] = _t0 + v3
+    out[3] = (1/2)*(h1)**2*v2 + h1*v3 + v4
+    out[4] = _t0*h2 + h2*v3 + v5
     return out

@@ -31,6 +31,7 @@ CONTROLLABLE = True
 BASIS = ('g1', 'g2', '[g1,g2]', '[g1,[g1,g2]]', '[g2,[g1,g2]]')
 BASIS_INDEX = (0, 1, 2, 3, 4)
 DOMAIN_TOLERANCE = 1e-9
+BLOCK = 4096  # points per block: keeps a kernel's temporaries in cache
 
 
 
@@ -43,6 +44,26 @@ def _batch(a, size, name):
     if a.ndim == 0 or a.shape[-1] != size:
         raise ValueError(f"{name} must have shape (..., {size}); got {a.shape}")
     return a
+
+
+def _blocked(block, shape, arrays, params, p_batch):
+    """Evaluate ``block`` over the broadcast batch in cache-sized blocks of BLOCK points.
+
+    Each block's arguments are transposed to contiguous rows (SIMD-friendly), its entries
+    computed batch-last and transposed into the (..., *shape) result, so temporaries stay
+    in cache however large the batch.
+    """
+    batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays), p_batch)
+    count = int(np.prod(batch, dtype=np.int64))
+    flat = [np.broadcast_to(a, batch + a.shape[-1:]).reshape(count, a.shape[-1]) for a in arrays]
+    columns = [v if np.ndim(v) == 0 else np.broadcast_to(v, batch).reshape(count) for v in params]
+    out = np.empty((count,) + shape)
+    rows = out.reshape(count, -1)
+    for start in range(0, count, BLOCK):
+        stop = min(start + BLOCK, count)
+        part = tuple(v if np.ndim(v) == 0 else v[start:stop] for v in columns)
+        rows[start:stop] = block(*(np.ascontiguousarray(a[start:stop].T) for a in flat), part).T
+    return out.reshape(batch + shape)
 
 
 def _params(p):
@@ -88,9 +109,15 @@ def vector_fields(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "vector_fields")
-    u_f = x[..., 0]
-    u_o = x[..., 2]
-    psi = x[..., 4]
+    return _blocked(_vector_fields_block, (5, 2), (x, ),
+params, p_batch)
+
+
+def _vector_fields_block(x, params):
+    """One block of vector_fields: arguments batch-last (size, B); returns the entries, shape (10, B)."""
+    u_f = x[0]
+    u_o = x[2]
+    psi = x[4]
     r_o = params[0]
     r_f = params[1]
     _t0 = 1/(r_f + r_o)
@@ -101,18 +128,17 @@ def vector_fields(x, p=None, *, check=True):
     _t5 = _t2*_t4
     _t6 = 1/(np.cos(u_o))
     _t7 = np.tan(u_o)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (5, 2))
-    out[..., 0, 0] = 0
-    out[..., 0, 1] = _t1
-    out[..., 1, 0] = -_t1/np.cos(u_f)
-    out[..., 1, 1] = 0
-    out[..., 2, 0] = _t3
-    out[..., 2, 1] = _t5
-    out[..., 3, 0] = _t5*_t6
-    out[..., 3, 1] = -_t3*_t6
-    out[..., 4, 0] = _t0*(-_t4*_t7*r_f + r_o*np.tan(u_f))
-    out[..., 4, 1] = _t3*_t7
+    out = np.empty((10, x.shape[1]))
+    out[0] = 0
+    out[1] = _t1
+    out[2] = -_t1/np.cos(u_f)
+    out[3] = 0
+    out[4] = _t3
+    out[5] = _t5
+    out[6] = _t5*_t6
+    out[7] = -_t3*_t6
+    out[8] = _t0*(-_t4*_t7*r_f + r_o*np.tan(u_f))
+    out[9] = _t3*_t7
     return out
 
 
@@ -129,11 +155,17 @@ def rhs(x, u, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "rhs")
-    u_f = x[..., 0]
-    u_o = x[..., 2]
-    psi = x[..., 4]
-    omega_x = u[..., 0]
-    omega_y = u[..., 1]
+    return _blocked(_rhs_block, (5,), (x, u, ),
+params, p_batch)
+
+
+def _rhs_block(x, u, params):
+    """One block of rhs: arguments batch-last (size, B); returns the entries, shape (5, B)."""
+    u_f = x[0]
+    u_o = x[2]
+    psi = x[4]
+    omega_x = u[0]
+    omega_y = u[1]
     r_o = params[0]
     r_f = params[1]
     _t0 = 1/(r_f + r_o)
@@ -145,13 +177,12 @@ def rhs(x, u, p=None, *, check=True):
     _t6 = 1/(np.cos(u_o))
     _t7 = _t3*_t5
     _t8 = np.tan(u_o)
-    batch = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], p_batch)
-    out = np.empty(batch + (5,))
-    out[..., 0] = _t1*omega_y
-    out[..., 1] = -_t1*omega_x/np.cos(u_f)
-    out[..., 2] = _t2*_t3 + _t4*_t5
-    out[..., 3] = _t2*_t4*_t6 - _t6*_t7
-    out[..., 4] = _t2*(-_t4*_t8 + r_o*np.tan(u_f)) + _t7*_t8
+    out = np.empty((5, x.shape[1]))
+    out[0] = _t1*omega_y
+    out[1] = -_t1*omega_x/np.cos(u_f)
+    out[2] = _t2*_t3 + _t4*_t5
+    out[3] = _t2*_t4*_t6 - _t6*_t7
+    out[4] = _t2*(-_t4*_t8 + r_o*np.tan(u_f)) + _t7*_t8
     return out
 
 
@@ -164,19 +195,24 @@ def domain_margins(x, p=None, ):
     """
     x = _batch(x, 5, "x")
     params, p_batch = _params(p)
-    u_f = x[..., 0]
-    u_o = x[..., 2]
+    return _blocked(_domain_margins_block, (5,), (x, ),
+params, p_batch)
+
+
+def _domain_margins_block(x, params):
+    """One block of domain_margins: arguments batch-last (size, B); returns the entries, shape (5, B)."""
+    u_f = x[0]
+    u_o = x[2]
     r_o = params[0]
     r_f = params[1]
     _t0 = (r_f)**2
     _t1 = (r_o)**2
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (5,))
-    out[..., 0] = r_f
-    out[..., 1] = np.cos(u_f)
-    out[..., 2] = r_o
-    out[..., 3] = np.cos(u_o)
-    out[..., 4] = abs((_t0 + _t1 + 2*r_f*r_o)/(_t0*_t1))
+    out = np.empty((5, x.shape[1]))
+    out[0] = r_f
+    out[1] = np.cos(u_f)
+    out[2] = r_o
+    out[3] = np.cos(u_o)
+    out[4] = abs((_t0 + _t1 + 2*r_f*r_o)/(_t0*_t1))
     return out
 
 
@@ -191,15 +227,20 @@ def position_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "position_finger_f")
-    u_f = x[..., 0]
-    v_f = x[..., 1]
+    return _blocked(_position_finger_f_block, (3,), (x, ),
+params, p_batch)
+
+
+def _position_finger_f_block(x, params):
+    """One block of position_finger_f: arguments batch-last (size, B); returns the entries, shape (3, B)."""
+    u_f = x[0]
+    v_f = x[1]
     r_f = params[1]
     _t0 = r_f*np.cos(u_f)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3,))
-    out[..., 0] = _t0*np.cos(v_f)
-    out[..., 1] = -_t0*np.sin(v_f)
-    out[..., 2] = r_f*np.sin(u_f)
+    out = np.empty((3, x.shape[1]))
+    out[0] = _t0*np.cos(v_f)
+    out[1] = -_t0*np.sin(v_f)
+    out[2] = r_f*np.sin(u_f)
     return out
 
 
@@ -214,23 +255,28 @@ def frame_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "frame_finger_f")
-    u_f = x[..., 0]
-    v_f = x[..., 1]
+    return _blocked(_frame_finger_f_block, (3, 3), (x, ),
+params, p_batch)
+
+
+def _frame_finger_f_block(x, params):
+    """One block of frame_finger_f: arguments batch-last (size, B); returns the entries, shape (9, B)."""
+    u_f = x[0]
+    v_f = x[1]
     _t0 = np.sin(u_f)
     _t1 = np.cos(v_f)
     _t2 = np.sin(v_f)
     _t3 = np.cos(u_f)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3, 3))
-    out[..., 0, 0] = -_t0*_t1
-    out[..., 0, 1] = -_t2
-    out[..., 0, 2] = _t1*_t3
-    out[..., 1, 0] = _t0*_t2
-    out[..., 1, 1] = -_t1
-    out[..., 1, 2] = -_t2*_t3
-    out[..., 2, 0] = _t3
-    out[..., 2, 1] = 0
-    out[..., 2, 2] = _t0
+    out = np.empty((9, x.shape[1]))
+    out[0] = -_t0*_t1
+    out[1] = -_t2
+    out[2] = _t1*_t3
+    out[3] = _t0*_t2
+    out[4] = -_t1
+    out[5] = -_t2*_t3
+    out[6] = _t3
+    out[7] = 0
+    out[8] = _t0
     return out
 
 
@@ -245,14 +291,19 @@ def metric_form_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "metric_form_finger_f")
-    u_f = x[..., 0]
+    return _blocked(_metric_form_finger_f_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _metric_form_finger_f_block(x, params):
+    """One block of metric_form_finger_f: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    u_f = x[0]
     r_f = params[1]
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = r_f
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = r_f*np.cos(u_f)
+    out = np.empty((4, x.shape[1]))
+    out[0] = r_f
+    out[1] = 0
+    out[2] = 0
+    out[3] = r_f*np.cos(u_f)
     return out
 
 
@@ -267,14 +318,19 @@ def curvature_form_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "curvature_form_finger_f")
+    return _blocked(_curvature_form_finger_f_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _curvature_form_finger_f_block(x, params):
+    """One block of curvature_form_finger_f: arguments batch-last (size, B); returns the entries, shape (4, B)."""
     r_f = params[1]
     _t0 = 1/(r_f)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = _t0
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = _t0
+    out = np.empty((4, x.shape[1]))
+    out[0] = _t0
+    out[1] = 0
+    out[2] = 0
+    out[3] = _t0
     return out
 
 
@@ -289,12 +345,17 @@ def torsion_form_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "torsion_form_finger_f")
-    u_f = x[..., 0]
+    return _blocked(_torsion_form_finger_f_block, (1, 2), (x, ),
+params, p_batch)
+
+
+def _torsion_form_finger_f_block(x, params):
+    """One block of torsion_form_finger_f: arguments batch-last (size, B); returns the entries, shape (2, B)."""
+    u_f = x[0]
     r_f = params[1]
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (1, 2))
-    out[..., 0, 0] = 0
-    out[..., 0, 1] = -np.tan(u_f)/r_f
+    out = np.empty((2, x.shape[1]))
+    out[0] = 0
+    out[1] = -np.tan(u_f)/r_f
     return out
 
 
@@ -309,15 +370,20 @@ def position_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "position_object")
-    u_o = x[..., 2]
-    v_o = x[..., 3]
+    return _blocked(_position_object_block, (3,), (x, ),
+params, p_batch)
+
+
+def _position_object_block(x, params):
+    """One block of position_object: arguments batch-last (size, B); returns the entries, shape (3, B)."""
+    u_o = x[2]
+    v_o = x[3]
     r_o = params[0]
     _t0 = r_o*np.cos(u_o)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3,))
-    out[..., 0] = _t0*np.cos(v_o)
-    out[..., 1] = -_t0*np.sin(v_o)
-    out[..., 2] = r_o*np.sin(u_o)
+    out = np.empty((3, x.shape[1]))
+    out[0] = _t0*np.cos(v_o)
+    out[1] = -_t0*np.sin(v_o)
+    out[2] = r_o*np.sin(u_o)
     return out
 
 
@@ -332,23 +398,28 @@ def frame_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "frame_object")
-    u_o = x[..., 2]
-    v_o = x[..., 3]
+    return _blocked(_frame_object_block, (3, 3), (x, ),
+params, p_batch)
+
+
+def _frame_object_block(x, params):
+    """One block of frame_object: arguments batch-last (size, B); returns the entries, shape (9, B)."""
+    u_o = x[2]
+    v_o = x[3]
     _t0 = np.sin(u_o)
     _t1 = np.cos(v_o)
     _t2 = np.sin(v_o)
     _t3 = np.cos(u_o)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3, 3))
-    out[..., 0, 0] = -_t0*_t1
-    out[..., 0, 1] = -_t2
-    out[..., 0, 2] = _t1*_t3
-    out[..., 1, 0] = _t0*_t2
-    out[..., 1, 1] = -_t1
-    out[..., 1, 2] = -_t2*_t3
-    out[..., 2, 0] = _t3
-    out[..., 2, 1] = 0
-    out[..., 2, 2] = _t0
+    out = np.empty((9, x.shape[1]))
+    out[0] = -_t0*_t1
+    out[1] = -_t2
+    out[2] = _t1*_t3
+    out[3] = _t0*_t2
+    out[4] = -_t1
+    out[5] = -_t2*_t3
+    out[6] = _t3
+    out[7] = 0
+    out[8] = _t0
     return out
 
 
@@ -363,14 +434,19 @@ def metric_form_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "metric_form_object")
-    u_o = x[..., 2]
+    return _blocked(_metric_form_object_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _metric_form_object_block(x, params):
+    """One block of metric_form_object: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    u_o = x[2]
     r_o = params[0]
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = r_o
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = r_o*np.cos(u_o)
+    out = np.empty((4, x.shape[1]))
+    out[0] = r_o
+    out[1] = 0
+    out[2] = 0
+    out[3] = r_o*np.cos(u_o)
     return out
 
 
@@ -385,14 +461,19 @@ def curvature_form_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "curvature_form_object")
+    return _blocked(_curvature_form_object_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _curvature_form_object_block(x, params):
+    """One block of curvature_form_object: arguments batch-last (size, B); returns the entries, shape (4, B)."""
     r_o = params[0]
     _t0 = 1/(r_o)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = _t0
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = _t0
+    out = np.empty((4, x.shape[1]))
+    out[0] = _t0
+    out[1] = 0
+    out[2] = 0
+    out[3] = _t0
     return out
 
 
@@ -407,12 +488,17 @@ def torsion_form_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "torsion_form_object")
-    u_o = x[..., 2]
+    return _blocked(_torsion_form_object_block, (1, 2), (x, ),
+params, p_batch)
+
+
+def _torsion_form_object_block(x, params):
+    """One block of torsion_form_object: arguments batch-last (size, B); returns the entries, shape (2, B)."""
+    u_o = x[2]
     r_o = params[0]
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (1, 2))
-    out[..., 0, 0] = 0
-    out[..., 0, 1] = -np.tan(u_o)/r_o
+    out = np.empty((2, x.shape[1]))
+    out[0] = 0
+    out[1] = -np.tan(u_o)/r_o
     return out
 
 
@@ -427,9 +513,15 @@ def hall_fields(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "hall_fields")
-    u_f = x[..., 0]
-    u_o = x[..., 2]
-    psi = x[..., 4]
+    return _blocked(_hall_fields_block, (5, 5), (x, ),
+params, p_batch)
+
+
+def _hall_fields_block(x, params):
+    """One block of hall_fields: arguments batch-last (size, B); returns the entries, shape (25, B)."""
+    u_f = x[0]
+    u_o = x[2]
+    psi = x[4]
     r_o = params[0]
     r_f = params[1]
     _t0 = r_f + r_o
@@ -463,33 +555,32 @@ def hall_fields(x, p=None, *, check=True):
     _t28 = np.tan(u_o)
     _t29 = _t14*_t28
     _t30 = _t29*r_f
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (5, 5))
-    out[..., 0, 0] = 0
-    out[..., 0, 1] = _t2
-    out[..., 0, 2] = 0
-    out[..., 0, 3] = 0
-    out[..., 0, 4] = 0
-    out[..., 1, 0] = -_t2/_t3
-    out[..., 1, 1] = 0
-    out[..., 1, 2] = _t4*_t5*_t8
-    out[..., 1, 3] = 0
-    out[..., 1, 4] = _t10*_t9*((_t5)**2 + 1)
-    out[..., 2, 0] = _t13
-    out[..., 2, 1] = _t15
-    out[..., 2, 2] = -_t11*_t17*_t20
-    out[..., 2, 3] = _t22*_t24
-    out[..., 2, 4] = _t25*_t26
-    out[..., 3, 0] = _t15*_t27
-    out[..., 3, 1] = -_t13*_t27
-    out[..., 3, 2] = -_t14*_t20*_t27*_t4
-    out[..., 3, 3] = _t21*_t26*_t27
-    out[..., 3, 4] = _t24*_t25*_t27
-    out[..., 4, 0] = _t1*(_t18*r_o - _t30)
-    out[..., 4, 1] = _t13*_t28
-    out[..., 4, 2] = _t17*(_t16 + _t19*_t30 - _t8)
-    out[..., 4, 3] = _t22*_t26*_t28
-    out[..., 4, 4] = _t9*(-2*_t10*_t5 + 2*_t14*_t28*_t6*_t7*r_f + _t16*_t18*r_o - _t29*(r_f)**3)
+    out = np.empty((25, x.shape[1]))
+    out[0] = 0
+    out[1] = _t2
+    out[2] = 0
+    out[3] = 0
+    out[4] = 0
+    out[5] = -_t2/_t3
+    out[6] = 0
+    out[7] = _t4*_t5*_t8
+    out[8] = 0
+    out[9] = _t10*_t9*((_t5)**2 + 1)
+    out[10] = _t13
+    out[11] = _t15
+    out[12] = -_t11*_t17*_t20
+    out[13] = _t22*_t24
+    out[14] = _t25*_t26
+    out[15] = _t15*_t27
+    out[16] = -_t13*_t27
+    out[17] = -_t14*_t20*_t27*_t4
+    out[18] = _t21*_t26*_t27
+    out[19] = _t24*_t25*_t27
+    out[20] = _t1*(_t18*r_o - _t30)
+    out[21] = _t13*_t28
+    out[22] = _t17*(_t16 + _t19*_t30 - _t8)
+    out[23] = _t22*_t26*_t28
+    out[24] = _t9*(-2*_t10*_t5 + 2*_t14*_t28*_t6*_t7*r_f + _t16*_t18*r_o - _t29*(r_f)**3)
     return out
 
 
@@ -504,9 +595,15 @@ def extended_fields(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "extended_fields")
-    u_f = x[..., 0]
-    u_o = x[..., 2]
-    psi = x[..., 4]
+    return _blocked(_extended_fields_block, (5, 5), (x, ),
+params, p_batch)
+
+
+def _extended_fields_block(x, params):
+    """One block of extended_fields: arguments batch-last (size, B); returns the entries, shape (25, B)."""
+    u_f = x[0]
+    u_o = x[2]
+    psi = x[4]
     r_o = params[0]
     r_f = params[1]
     _t0 = r_f + r_o
@@ -540,33 +637,32 @@ def extended_fields(x, p=None, *, check=True):
     _t28 = np.tan(u_o)
     _t29 = _t14*_t28
     _t30 = _t29*r_f
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (5, 5))
-    out[..., 0, 0] = 0
-    out[..., 0, 1] = _t2
-    out[..., 0, 2] = 0
-    out[..., 0, 3] = 0
-    out[..., 0, 4] = 0
-    out[..., 1, 0] = -_t2/_t3
-    out[..., 1, 1] = 0
-    out[..., 1, 2] = _t4*_t5*_t8
-    out[..., 1, 3] = 0
-    out[..., 1, 4] = _t10*_t9*((_t5)**2 + 1)
-    out[..., 2, 0] = _t13
-    out[..., 2, 1] = _t15
-    out[..., 2, 2] = -_t11*_t17*_t20
-    out[..., 2, 3] = _t22*_t24
-    out[..., 2, 4] = _t25*_t26
-    out[..., 3, 0] = _t15*_t27
-    out[..., 3, 1] = -_t13*_t27
-    out[..., 3, 2] = -_t14*_t20*_t27*_t4
-    out[..., 3, 3] = _t21*_t26*_t27
-    out[..., 3, 4] = _t24*_t25*_t27
-    out[..., 4, 0] = _t1*(_t18*r_o - _t30)
-    out[..., 4, 1] = _t13*_t28
-    out[..., 4, 2] = _t17*(_t16 + _t19*_t30 - _t8)
-    out[..., 4, 3] = _t22*_t26*_t28
-    out[..., 4, 4] = _t9*(-2*_t10*_t5 + 2*_t14*_t28*_t6*_t7*r_f + _t16*_t18*r_o - _t29*(r_f)**3)
+    out = np.empty((25, x.shape[1]))
+    out[0] = 0
+    out[1] = _t2
+    out[2] = 0
+    out[3] = 0
+    out[4] = 0
+    out[5] = -_t2/_t3
+    out[6] = 0
+    out[7] = _t4*_t5*_t8
+    out[8] = 0
+    out[9] = _t10*_t9*((_t5)**2 + 1)
+    out[10] = _t13
+    out[11] = _t15
+    out[12] = -_t11*_t17*_t20
+    out[13] = _t22*_t24
+    out[14] = _t25*_t26
+    out[15] = _t15*_t27
+    out[16] = -_t13*_t27
+    out[17] = -_t14*_t20*_t27*_t4
+    out[18] = _t21*_t26*_t27
+    out[19] = _t24*_t25*_t27
+    out[20] = _t1*(_t18*r_o - _t30)
+    out[21] = _t13*_t28
+    out[22] = _t17*(_t16 + _t19*_t30 - _t8)
+    out[23] = _t22*_t26*_t28
+    out[24] = _t9*(-2*_t10*_t5 + 2*_t14*_t28*_t6*_t7*r_f + _t16*_t18*r_o - _t29*(r_f)**3)
     return out
 
 
@@ -579,19 +675,24 @@ def phall_rhs(h, v, ):
     """
     h = _batch(h, 5, "h")
     v = _batch(v, 5, "v")
-    h1 = h[..., 0]
-    h2 = h[..., 1]
-    v1 = v[..., 0]
-    v2 = v[..., 1]
-    v3 = v[..., 2]
-    v4 = v[..., 3]
-    v5 = v[..., 4]
+    return _blocked(_phall_rhs_block, (5,), (h, v, ),
+(), ())
+
+
+def _phall_rhs_block(h, v, params):
+    """One block of phall_rhs: arguments batch-last (size, B); returns the entries, shape (5, B)."""
+    h1 = h[0]
+    h2 = h[1]
+    v1 = v[0]
+    v2 = v[1]
+    v3 = v[2]
+    v4 = v[3]
+    v5 = v[4]
     _t0 = h1*v2
-    batch = np.broadcast_shapes(h.shape[:-1], v.shape[:-1])
-    out = np.empty(batch + (5,))
-    out[..., 0] = v1
-    out[..., 1] = v2
-    out[..., 2] = _t0 + v3
-    out[..., 3] = (1/2)*(h1)**2*v2 + h1*v3 + v4
-    out[..., 4] = _t0*h2 + h2*v3 + v5
+    out = np.empty((5, h.shape[1]))
+    out[0] = v1
+    out[1] = v2
+    out[2] = _t0 + v3
+    out[3] = (1/2)*(h1)**2*v2 + h1*v3 + v4
+    out[4] = _t0*h2 + h2*v3 + v5
     return out

@@ -29,6 +29,7 @@ CONTROLLABLE = True
 BASIS = ('g1', 'g2', '[g1,g2]', '[g1,[g1,g2]]', '[g2,[g1,g2]]')
 BASIS_INDEX = (0, 1, 2, 3, 4)
 DOMAIN_TOLERANCE = 1e-9
+BLOCK = 4096  # points per block: keeps a kernel's temporaries in cache
 
 
 
@@ -41,6 +42,26 @@ def _batch(a, size, name):
     if a.ndim == 0 or a.shape[-1] != size:
         raise ValueError(f"{name} must have shape (..., {size}); got {a.shape}")
     return a
+
+
+def _blocked(block, shape, arrays, params, p_batch):
+    """Evaluate ``block`` over the broadcast batch in cache-sized blocks of BLOCK points.
+
+    Each block's arguments are transposed to contiguous rows (SIMD-friendly), its entries
+    computed batch-last and transposed into the (..., *shape) result, so temporaries stay
+    in cache however large the batch.
+    """
+    batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays), p_batch)
+    count = int(np.prod(batch, dtype=np.int64))
+    flat = [np.broadcast_to(a, batch + a.shape[-1:]).reshape(count, a.shape[-1]) for a in arrays]
+    columns = [v if np.ndim(v) == 0 else np.broadcast_to(v, batch).reshape(count) for v in params]
+    out = np.empty((count,) + shape)
+    rows = out.reshape(count, -1)
+    for start in range(0, count, BLOCK):
+        stop = min(start + BLOCK, count)
+        part = tuple(v if np.ndim(v) == 0 else v[start:stop] for v in columns)
+        rows[start:stop] = block(*(np.ascontiguousarray(a[start:stop].T) for a in flat), part).T
+    return out.reshape(batch + shape)
 
 
 def _params(p):
@@ -86,8 +107,14 @@ def vector_fields(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "vector_fields")
-    v_o = x[..., 3]
-    psi = x[..., 4]
+    return _blocked(_vector_fields_block, (5, 2), (x, ),
+params, p_batch)
+
+
+def _vector_fields_block(x, params):
+    """One block of vector_fields: arguments batch-last (size, B); returns the entries, shape (10, B)."""
+    v_o = x[3]
+    psi = x[4]
     R = params[0]
     r = params[1]
     _t0 = 1/(np.cos(v_o))
@@ -96,18 +123,17 @@ def vector_fields(x, p=None, *, check=True):
     _t3 = np.cos(psi)
     _t4 = np.sin(psi)
     _t5 = np.tan(v_o)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (5, 2))
-    out[..., 0, 0] = -_t2
-    out[..., 0, 1] = -_t1*(_t3)**2 - r
-    out[..., 1, 0] = _t1*(_t4)**2 + r
-    out[..., 1, 1] = _t2
-    out[..., 2, 0] = -_t0*_t4
-    out[..., 2, 1] = -_t0*_t3
-    out[..., 3, 0] = -_t3
-    out[..., 3, 1] = _t4
-    out[..., 4, 0] = -_t4*_t5
-    out[..., 4, 1] = -_t3*_t5
+    out = np.empty((10, x.shape[1]))
+    out[0] = -_t2
+    out[1] = -_t1*(_t3)**2 - r
+    out[2] = _t1*(_t4)**2 + r
+    out[3] = _t2
+    out[4] = -_t0*_t4
+    out[5] = -_t0*_t3
+    out[6] = -_t3
+    out[7] = _t4
+    out[8] = -_t4*_t5
+    out[9] = -_t3*_t5
     return out
 
 
@@ -124,10 +150,16 @@ def rhs(x, u, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "rhs")
-    v_o = x[..., 3]
-    psi = x[..., 4]
-    omega_x = u[..., 0]
-    omega_y = u[..., 1]
+    return _blocked(_rhs_block, (5,), (x, u, ),
+params, p_batch)
+
+
+def _rhs_block(x, u, params):
+    """One block of rhs: arguments batch-last (size, B); returns the entries, shape (5, B)."""
+    v_o = x[3]
+    psi = x[4]
+    omega_x = u[0]
+    omega_y = u[1]
     R = params[0]
     r = params[1]
     _t0 = 1/(np.cos(v_o))
@@ -138,13 +170,12 @@ def rhs(x, u, p=None, *, check=True):
     _t5 = _t4*omega_x
     _t6 = _t3*omega_y
     _t7 = np.tan(v_o)
-    batch = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], p_batch)
-    out = np.empty(batch + (5,))
-    out[..., 0] = -_t2*omega_x - omega_y*(_t1*(_t3)**2 + r)
-    out[..., 1] = _t2*omega_y + omega_x*(_t1*(_t4)**2 + r)
-    out[..., 2] = -_t0*_t5 - _t0*_t6
-    out[..., 3] = -_t3*omega_x + _t4*omega_y
-    out[..., 4] = -_t5*_t7 - _t6*_t7
+    out = np.empty((5, x.shape[1]))
+    out[0] = -_t2*omega_x - omega_y*(_t1*(_t3)**2 + r)
+    out[1] = _t2*omega_y + omega_x*(_t1*(_t4)**2 + r)
+    out[2] = -_t0*_t5 - _t0*_t6
+    out[3] = -_t3*omega_x + _t4*omega_y
+    out[4] = -_t5*_t7 - _t6*_t7
     return out
 
 
@@ -157,16 +188,21 @@ def domain_margins(x, p=None, ):
     """
     x = _batch(x, 5, "x")
     params, p_batch = _params(p)
-    v_o = x[..., 3]
+    return _blocked(_domain_margins_block, (3,), (x, ),
+params, p_batch)
+
+
+def _domain_margins_block(x, params):
+    """One block of domain_margins: arguments batch-last (size, B); returns the entries, shape (3, B)."""
+    v_o = x[3]
     R = params[0]
     r = params[1]
     _t0 = np.cos(v_o)
     _t1 = R + _t0*r
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3,))
-    out[..., 0] = r
-    out[..., 1] = _t1
-    out[..., 2] = abs(_t0/(_t1*r))
+    out = np.empty((3, x.shape[1]))
+    out[0] = r
+    out[1] = _t1
+    out[2] = abs(_t0/(_t1*r))
     return out
 
 
@@ -181,13 +217,18 @@ def position_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "position_finger_f")
-    x_f = x[..., 0]
-    y_f = x[..., 1]
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3,))
-    out[..., 0] = x_f
-    out[..., 1] = y_f
-    out[..., 2] = 0
+    return _blocked(_position_finger_f_block, (3,), (x, ),
+params, p_batch)
+
+
+def _position_finger_f_block(x, params):
+    """One block of position_finger_f: arguments batch-last (size, B); returns the entries, shape (3, B)."""
+    x_f = x[0]
+    y_f = x[1]
+    out = np.empty((3, x.shape[1]))
+    out[0] = x_f
+    out[1] = y_f
+    out[2] = 0
     return out
 
 
@@ -202,17 +243,22 @@ def frame_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "frame_finger_f")
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3, 3))
-    out[..., 0, 0] = 1
-    out[..., 0, 1] = 0
-    out[..., 0, 2] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = 1
-    out[..., 1, 2] = 0
-    out[..., 2, 0] = 0
-    out[..., 2, 1] = 0
-    out[..., 2, 2] = 1
+    return _blocked(_frame_finger_f_block, (3, 3), (x, ),
+params, p_batch)
+
+
+def _frame_finger_f_block(x, params):
+    """One block of frame_finger_f: arguments batch-last (size, B); returns the entries, shape (9, B)."""
+    out = np.empty((9, x.shape[1]))
+    out[0] = 1
+    out[1] = 0
+    out[2] = 0
+    out[3] = 0
+    out[4] = 1
+    out[5] = 0
+    out[6] = 0
+    out[7] = 0
+    out[8] = 1
     return out
 
 
@@ -227,12 +273,17 @@ def metric_form_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "metric_form_finger_f")
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = 1
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = 1
+    return _blocked(_metric_form_finger_f_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _metric_form_finger_f_block(x, params):
+    """One block of metric_form_finger_f: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    out = np.empty((4, x.shape[1]))
+    out[0] = 1
+    out[1] = 0
+    out[2] = 0
+    out[3] = 1
     return out
 
 
@@ -247,12 +298,17 @@ def curvature_form_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "curvature_form_finger_f")
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = 0
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = 0
+    return _blocked(_curvature_form_finger_f_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _curvature_form_finger_f_block(x, params):
+    """One block of curvature_form_finger_f: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    out = np.empty((4, x.shape[1]))
+    out[0] = 0
+    out[1] = 0
+    out[2] = 0
+    out[3] = 0
     return out
 
 
@@ -267,10 +323,15 @@ def torsion_form_finger_f(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "torsion_form_finger_f")
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (1, 2))
-    out[..., 0, 0] = 0
-    out[..., 0, 1] = 0
+    return _blocked(_torsion_form_finger_f_block, (1, 2), (x, ),
+params, p_batch)
+
+
+def _torsion_form_finger_f_block(x, params):
+    """One block of torsion_form_finger_f: arguments batch-last (size, B); returns the entries, shape (2, B)."""
+    out = np.empty((2, x.shape[1]))
+    out[0] = 0
+    out[1] = 0
     return out
 
 
@@ -285,16 +346,21 @@ def position_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "position_object")
-    u_o = x[..., 2]
-    v_o = x[..., 3]
+    return _blocked(_position_object_block, (3,), (x, ),
+params, p_batch)
+
+
+def _position_object_block(x, params):
+    """One block of position_object: arguments batch-last (size, B); returns the entries, shape (3, B)."""
+    u_o = x[2]
+    v_o = x[3]
     R = params[0]
     r = params[1]
     _t0 = R + r*np.cos(v_o)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3,))
-    out[..., 0] = _t0*np.cos(u_o)
-    out[..., 1] = _t0*np.sin(u_o)
-    out[..., 2] = r*np.sin(v_o)
+    out = np.empty((3, x.shape[1]))
+    out[0] = _t0*np.cos(u_o)
+    out[1] = _t0*np.sin(u_o)
+    out[2] = r*np.sin(v_o)
     return out
 
 
@@ -309,23 +375,28 @@ def frame_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "frame_object")
-    u_o = x[..., 2]
-    v_o = x[..., 3]
+    return _blocked(_frame_object_block, (3, 3), (x, ),
+params, p_batch)
+
+
+def _frame_object_block(x, params):
+    """One block of frame_object: arguments batch-last (size, B); returns the entries, shape (9, B)."""
+    u_o = x[2]
+    v_o = x[3]
     _t0 = np.sin(u_o)
     _t1 = np.sin(v_o)
     _t2 = np.cos(u_o)
     _t3 = np.cos(v_o)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (3, 3))
-    out[..., 0, 0] = -_t0
-    out[..., 0, 1] = -_t1*_t2
-    out[..., 0, 2] = _t2*_t3
-    out[..., 1, 0] = _t2
-    out[..., 1, 1] = -_t0*_t1
-    out[..., 1, 2] = _t0*_t3
-    out[..., 2, 0] = 0
-    out[..., 2, 1] = _t3
-    out[..., 2, 2] = _t1
+    out = np.empty((9, x.shape[1]))
+    out[0] = -_t0
+    out[1] = -_t1*_t2
+    out[2] = _t2*_t3
+    out[3] = _t2
+    out[4] = -_t0*_t1
+    out[5] = _t0*_t3
+    out[6] = 0
+    out[7] = _t3
+    out[8] = _t1
     return out
 
 
@@ -340,15 +411,20 @@ def metric_form_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "metric_form_object")
-    v_o = x[..., 3]
+    return _blocked(_metric_form_object_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _metric_form_object_block(x, params):
+    """One block of metric_form_object: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    v_o = x[3]
     R = params[0]
     r = params[1]
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = R + r*np.cos(v_o)
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = r
+    out = np.empty((4, x.shape[1]))
+    out[0] = R + r*np.cos(v_o)
+    out[1] = 0
+    out[2] = 0
+    out[3] = r
     return out
 
 
@@ -363,16 +439,21 @@ def curvature_form_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "curvature_form_object")
-    v_o = x[..., 3]
+    return _blocked(_curvature_form_object_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _curvature_form_object_block(x, params):
+    """One block of curvature_form_object: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    v_o = x[3]
     R = params[0]
     r = params[1]
     _t0 = np.cos(v_o)
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (2, 2))
-    out[..., 0, 0] = _t0/(R + _t0*r)
-    out[..., 0, 1] = 0
-    out[..., 1, 0] = 0
-    out[..., 1, 1] = 1/(r)
+    out = np.empty((4, x.shape[1]))
+    out[0] = _t0/(R + _t0*r)
+    out[1] = 0
+    out[2] = 0
+    out[3] = 1/(r)
     return out
 
 
@@ -387,13 +468,18 @@ def torsion_form_object(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "torsion_form_object")
-    v_o = x[..., 3]
+    return _blocked(_torsion_form_object_block, (1, 2), (x, ),
+params, p_batch)
+
+
+def _torsion_form_object_block(x, params):
+    """One block of torsion_form_object: arguments batch-last (size, B); returns the entries, shape (2, B)."""
+    v_o = x[3]
     R = params[0]
     r = params[1]
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (1, 2))
-    out[..., 0, 0] = np.sin(v_o)/(R + r*np.cos(v_o))
-    out[..., 0, 1] = 0
+    out = np.empty((2, x.shape[1]))
+    out[0] = np.sin(v_o)/(R + r*np.cos(v_o))
+    out[1] = 0
     return out
 
 
@@ -408,8 +494,14 @@ def hall_fields(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "hall_fields")
-    v_o = x[..., 3]
-    psi = x[..., 4]
+    return _blocked(_hall_fields_block, (5, 5), (x, ),
+params, p_batch)
+
+
+def _hall_fields_block(x, params):
+    """One block of hall_fields: arguments batch-last (size, B); returns the entries, shape (25, B)."""
+    v_o = x[3]
+    psi = x[4]
     R = params[0]
     r = params[1]
     _t0 = 2*psi
@@ -427,33 +519,32 @@ def hall_fields(x, p=None, *, check=True):
     _t12 = np.tan(v_o)
     _t13 = -_t12*_t8
     _t14 = _t12*_t5
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (5, 5))
-    out[..., 0, 0] = -_t4
-    out[..., 0, 1] = -_t2*(_t5)**2 - r
-    out[..., 0, 2] = 0
-    out[..., 0, 3] = _t6
-    out[..., 0, 4] = _t7
-    out[..., 1, 0] = _t2*(_t8)**2 + r
-    out[..., 1, 1] = _t4
-    out[..., 1, 2] = 0
-    out[..., 1, 3] = _t7
-    out[..., 1, 4] = -_t6
-    out[..., 2, 0] = _t9
-    out[..., 2, 1] = -_t10
-    out[..., 2, 2] = 0
-    out[..., 2, 3] = _t10
-    out[..., 2, 4] = _t9
-    out[..., 3, 0] = _t11
-    out[..., 3, 1] = _t8
-    out[..., 3, 2] = 0
-    out[..., 3, 3] = -_t8
-    out[..., 3, 4] = _t11
-    out[..., 4, 0] = _t13
-    out[..., 4, 1] = -_t14
-    out[..., 4, 2] = 1
-    out[..., 4, 3] = _t14
-    out[..., 4, 4] = _t13
+    out = np.empty((25, x.shape[1]))
+    out[0] = -_t4
+    out[1] = -_t2*(_t5)**2 - r
+    out[2] = 0
+    out[3] = _t6
+    out[4] = _t7
+    out[5] = _t2*(_t8)**2 + r
+    out[6] = _t4
+    out[7] = 0
+    out[8] = _t7
+    out[9] = -_t6
+    out[10] = _t9
+    out[11] = -_t10
+    out[12] = 0
+    out[13] = _t10
+    out[14] = _t9
+    out[15] = _t11
+    out[16] = _t8
+    out[17] = 0
+    out[18] = -_t8
+    out[19] = _t11
+    out[20] = _t13
+    out[21] = -_t14
+    out[22] = 1
+    out[23] = _t14
+    out[24] = _t13
     return out
 
 
@@ -468,8 +559,14 @@ def extended_fields(x, p=None, *, check=True):
     params, p_batch = _params(p)
     if check:
         check_domain(x, p, "extended_fields")
-    v_o = x[..., 3]
-    psi = x[..., 4]
+    return _blocked(_extended_fields_block, (5, 5), (x, ),
+params, p_batch)
+
+
+def _extended_fields_block(x, params):
+    """One block of extended_fields: arguments batch-last (size, B); returns the entries, shape (25, B)."""
+    v_o = x[3]
+    psi = x[4]
     R = params[0]
     r = params[1]
     _t0 = 2*psi
@@ -487,33 +584,32 @@ def extended_fields(x, p=None, *, check=True):
     _t12 = np.tan(v_o)
     _t13 = -_t12*_t8
     _t14 = _t12*_t5
-    batch = np.broadcast_shapes(x.shape[:-1], p_batch)
-    out = np.empty(batch + (5, 5))
-    out[..., 0, 0] = -_t4
-    out[..., 0, 1] = -_t2*(_t5)**2 - r
-    out[..., 0, 2] = 0
-    out[..., 0, 3] = _t6
-    out[..., 0, 4] = _t7
-    out[..., 1, 0] = _t2*(_t8)**2 + r
-    out[..., 1, 1] = _t4
-    out[..., 1, 2] = 0
-    out[..., 1, 3] = _t7
-    out[..., 1, 4] = -_t6
-    out[..., 2, 0] = _t9
-    out[..., 2, 1] = -_t10
-    out[..., 2, 2] = 0
-    out[..., 2, 3] = _t10
-    out[..., 2, 4] = _t9
-    out[..., 3, 0] = _t11
-    out[..., 3, 1] = _t8
-    out[..., 3, 2] = 0
-    out[..., 3, 3] = -_t8
-    out[..., 3, 4] = _t11
-    out[..., 4, 0] = _t13
-    out[..., 4, 1] = -_t14
-    out[..., 4, 2] = 1
-    out[..., 4, 3] = _t14
-    out[..., 4, 4] = _t13
+    out = np.empty((25, x.shape[1]))
+    out[0] = -_t4
+    out[1] = -_t2*(_t5)**2 - r
+    out[2] = 0
+    out[3] = _t6
+    out[4] = _t7
+    out[5] = _t2*(_t8)**2 + r
+    out[6] = _t4
+    out[7] = 0
+    out[8] = _t7
+    out[9] = -_t6
+    out[10] = _t9
+    out[11] = -_t10
+    out[12] = 0
+    out[13] = _t10
+    out[14] = _t9
+    out[15] = _t11
+    out[16] = _t8
+    out[17] = 0
+    out[18] = -_t8
+    out[19] = _t11
+    out[20] = _t13
+    out[21] = -_t14
+    out[22] = 1
+    out[23] = _t14
+    out[24] = _t13
     return out
 
 
@@ -526,19 +622,24 @@ def phall_rhs(h, v, ):
     """
     h = _batch(h, 5, "h")
     v = _batch(v, 5, "v")
-    h1 = h[..., 0]
-    h2 = h[..., 1]
-    v1 = v[..., 0]
-    v2 = v[..., 1]
-    v3 = v[..., 2]
-    v4 = v[..., 3]
-    v5 = v[..., 4]
+    return _blocked(_phall_rhs_block, (5,), (h, v, ),
+(), ())
+
+
+def _phall_rhs_block(h, v, params):
+    """One block of phall_rhs: arguments batch-last (size, B); returns the entries, shape (5, B)."""
+    h1 = h[0]
+    h2 = h[1]
+    v1 = v[0]
+    v2 = v[1]
+    v3 = v[2]
+    v4 = v[3]
+    v5 = v[4]
     _t0 = h1*v2
-    batch = np.broadcast_shapes(h.shape[:-1], v.shape[:-1])
-    out = np.empty(batch + (5,))
-    out[..., 0] = v1
-    out[..., 1] = v2
-    out[..., 2] = _t0 + v3
-    out[..., 3] = (1/2)*(h1)**2*v2 + h1*v3 + v4
-    out[..., 4] = _t0*h2 + h2*v3 + v5
+    out = np.empty((5, h.shape[1]))
+    out[0] = v1
+    out[1] = v2
+    out[2] = _t0 + v3
+    out[3] = (1/2)*(h1)**2*v2 + h1*v3 + v4
+    out[4] = _t0*h2 + h2*v3 + v5
     return out
