@@ -1,0 +1,538 @@
+"""nhgen benchmark: generation time and ``vector_fields`` throughput, in one run.
+
+    python bench/run.py [--quick] [--out bench/out]
+
+Prints readable tables and writes ``<out>/results.json``. Build products (CasADi-generated C,
+shared libraries) go to ``<out>/build/``. See bench/README.md for what each column means.
+
+Nothing outside ``<out>`` is written: generation goes through ``gen.pipeline.generate``, which
+returns text; the kernels benchmarked are the ones already in ``generated/<name>/`` (the
+generation table says whether they match what the generator produces now).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import datetime
+import glob
+import hashlib
+import json
+import math
+import os
+import inspect
+import platform
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import casadi as ca  # noqa: E402
+import sympy  # noqa: E402
+
+from gen.contact import build_system  # noqa: E402
+from gen.emit import render_module  # noqa: E402
+from gen.pipeline import generate  # noqa: E402
+from gen.runtime import FILES, load_kernels  # noqa: E402
+from gen.spec import load_spec  # noqa: E402
+
+THROUGHPUT_EXAMPLES = ("sphere_on_sphere", "harmonic_on_plane")
+TOLERANCE = 1e-10           # max abs difference to the generated numpy kernel's output
+CHUNK = 8192                # rows per chunk of the "numpy chunked" what-if
+BEST_FLAGS = ("-O3", "-march=native", "-ffast-math")
+DEFAULT_FLAGS = ("-O3",)
+
+
+# --------------------------------------------------------------------------- timing
+
+def best_of(fn, first_seconds, budget=1.0, min_rep=0.05, max_k=7):
+    """timeit-style: the best time of one call, over k repetitions of ``loops`` calls each.
+
+    ``fn`` has already been called once (the validation call, which is the warm-up) and took
+    ``first_seconds``. Calls under 1 s get a second warm-up; cheap calls are looped so one
+    repetition lasts >= ``min_rep`` s; k is as many repetitions as fit in ``budget`` s, at
+    least 3 (2 for calls over 2 s) and at most ``max_k``.
+
+    A call over 10 s (only the plain-lambdify baseline of harmonic_on_plane at N = 1e6) is not
+    repeated: its single sample is the validation call itself, which comes after the same
+    callable already ran at the smaller N (so the code paths are warm). It is 20-50x slower than
+    everything else, so the ratio it enters is not sensitive to a few percent of noise.
+    """
+    if first_seconds > 10.0:
+        return first_seconds, 1, 1
+    if first_seconds < 1.0:
+        fn()
+    loops = max(1, math.ceil(min_rep / max(first_seconds, 1e-9)))
+    rep = first_seconds * loops
+    floor = 2 if first_seconds > 2.0 else 3
+    k = max(floor, min(max_k, int(budget / max(rep, 1e-9))))
+    best = math.inf
+    for _ in range(k):
+        t0 = time.perf_counter()
+        for _ in range(loops):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / loops)
+    return best, k, loops
+
+
+# --------------------------------------------------------------------------- machine
+
+def machine_info():
+    def run(cmd):
+        try:
+            return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip()
+        except Exception:  # noqa: BLE001 - informational only
+            return "?"
+
+    model = "?"
+    for line in run(["lscpu"]).splitlines():
+        if line.startswith("Model name"):
+            model = line.split(":", 1)[1].strip()
+    return {
+        "date": datetime.datetime.now().strftime("%Y-%m-%d %H:%M"),
+        "nproc": run(["nproc"]),
+        "cpu_model": model,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "sympy": sympy.__version__,
+        "casadi": ca.__version__,
+        "gcc": run(["gcc", "--version"]).splitlines()[0] if run(["gcc", "--version"]) != "?" else "?",
+        "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE"),
+        "loadavg_start": os.getloadavg(),
+    }
+
+
+# --------------------------------------------------------------------------- a. generation
+
+FRESH = {}  # example -> backend -> sha256 of the text generate() returned in this run
+
+
+def bench_generation():
+    rows = []
+    for path in sorted(glob.glob(str(ROOT / "examples" / "*.yaml"))):
+        t0 = time.perf_counter()
+        result = generate(path, ("numpy", "casadi"))
+        total = time.perf_counter() - t0
+        render = {}
+        for backend in ("numpy", "casadi"):
+            t1 = time.perf_counter()
+            render_module(result.module, backend)
+            render[backend] = time.perf_counter() - t1
+        folder = ROOT / "generated" / result.name
+        fresh = all((folder / FILES[b]).is_file()
+                    and (folder / FILES[b]).read_text(encoding="utf-8") == result.files[FILES[b]]
+                    for b in ("numpy", "casadi"))
+        FRESH[result.name] = {b: hashlib.sha256(result.files[FILES[b]].encode("utf-8")).hexdigest()
+                              for b in FILES}
+        rows.append({"example": result.name, "seconds": total, "render_numpy_s": render["numpy"],
+                     "render_casadi_s": render["casadi"],
+                     "numpy_kernels_lines": result.files[FILES["numpy"]].count("\n"),
+                     "on_disk_matches": fresh})
+        print(f"  {result.name:<22} {total:8.2f} s   (render numpy {render['numpy']:.3f} s, "
+              f"casadi {render['casadi']:.3f} s; generated/ up to date: {'yes' if fresh else 'NO'})",
+              flush=True)
+    return rows
+
+
+# --------------------------------------------------------------------------- b. methods
+
+def sample_states(nk, n_points, seed=0):
+    """States in a box (angles |.| <= 1.2, psi in [-pi, pi]) away from every singular set."""
+    rng = np.random.default_rng(seed)
+    n = len(nk.STATE)
+
+    def draw(k):
+        x = rng.uniform(-1.2, 1.2, (k, n))
+        for i, s in enumerate(nk.STATE):
+            if s.startswith("psi"):
+                x[:, i] = rng.uniform(-np.pi, np.pi, k)
+        return x
+
+    x = draw(n_points)
+    for _ in range(100):
+        bad = nk.singular(x, tol=1e-3)
+        if not bad.any():
+            return np.ascontiguousarray(x)
+        x[bad] = draw(int(bad.sum()))
+    raise RuntimeError("could not sample non-singular states")
+
+
+def lambdify_baseline(system):
+    """Plain sympy.lambdify per G entry, no cse; returns fn(x) -> (N, n, m)."""
+    G = system.concrete(system.fields)
+    args = list(system.states) + list(system.params)
+    defaults = [float(v) for v in system.params.values()]
+    n, m = G.shape
+    entries = []
+    for i in range(n):
+        for j in range(m):
+            e = G[i, j]
+            entries.append((i, j, sympy.lambdify(args, e, "numpy")))
+
+    def fn(x):
+        cols = [x[:, k] for k in range(n)] + defaults
+        out = np.empty((x.shape[0], n, m))
+        for i, j, f in entries:
+            out[:, i, j] = f(*cols)  # constant entries broadcast
+        return out
+
+    return fn, sum(sympy.count_ops(e) for e in G)
+
+
+def chunked(nk):
+    """What-if: the generated kernel applied to CHUNK-row slices (temporaries stay in cache)."""
+    def fn(x):
+        n_points = x.shape[0]
+        out = np.empty((n_points,) + (len(nk.STATE), len(nk.INPUTS)))
+        for s in range(0, n_points, CHUNK):
+            out[s:s + CHUNK] = nk.vector_fields(x[s:s + CHUNK], check=False)
+        return out
+    return fn
+
+
+def batch_last(nk):
+    """What-if: the generated ``vector_fields`` source with its output stored batch-last,
+    ``out[i, j, ...]`` in an (n, m, N) array (contiguous writes), returned as an (N, n, m)
+    view. Built in memory from the generated text; nothing on disk changes. None if the
+    text does not have the expected shape."""
+    src = inspect.getsource(nk.vector_fields)
+    n, m = len(nk.STATE), len(nk.INPUTS)
+    alloc = f"out = np.empty(batch + ({n}, {m}))"
+    if alloc not in src or "    return out\n" not in src:
+        return None
+    src = src.replace("def vector_fields(", "def _vector_fields_batch_last(", 1)
+    src = src.replace(alloc, f"out = np.empty(({n}, {m}) + batch)")
+    src = re.sub(r"out\[\.\.\., (\d+), (\d+)\] =", r"out[\1, \2, ...] =", src)
+    src = src.replace("    return out\n", "    return np.moveaxis(out, (0, 1), (-2, -1))\n")
+    namespace = dict(vars(nk))
+    exec(compile(src, f"<batch-last what-if of {nk.__name__}>", "exec"), namespace)  # noqa: S102
+    return namespace["_vector_fields_batch_last"]
+
+
+def buffer_call(fun, x, p, n, m):
+    """Zero-copy CasADi evaluation through ``Function.buffer()`` (memoryviews, column-major):
+    x (N, n) C order is exactly the (n, N) column-major input of a serial map, and the
+    (n, m*N) output is N column-major G blocks, i.e. an (N, m, n) C-order array."""
+    buf, evaluate = fun.buffer()
+    p_buf = p if p.size else np.zeros(1)
+    buf.set_arg(0, memoryview(x))
+    buf.set_arg(1, memoryview(p_buf))
+
+    def call():
+        out = np.empty((x.shape[0], m, n))
+        buf.set_res(0, memoryview(out))
+        evaluate()
+        return out.transpose(0, 2, 1)
+
+    call.keep = (buf, evaluate, fun, x, p_buf)  # the buffer holds raw pointers to these
+    return call
+
+
+DRIVER = r"""
+/* nhgen bench driver: one ctypes call evaluates vector_fields at n_points states.
+ * x: n_points x NX, row-major (numpy (N, n) C order); p: NP values shared by all points;
+ * out: n_points blocks of NOUT values, each G in CasADi's column-major order.            */
+#include <stdlib.h>
+#include "%(cfile)s"
+
+int nhgen_vf_batch(const casadi_real* x, const casadi_real* p, casadi_real* out,
+                   long long n_points) {
+  casadi_int sz_arg, sz_res, sz_iw, sz_w;
+  if (vector_fields_work(&sz_arg, &sz_res, &sz_iw, &sz_w)) return -1;
+  const casadi_real** arg = malloc(sizeof(const casadi_real*) * (sz_arg > 2 ? sz_arg : 2));
+  casadi_real** res = malloc(sizeof(casadi_real*) * (sz_res > 1 ? sz_res : 1));
+  casadi_int* iw = malloc(sizeof(casadi_int) * (sz_iw + 1));
+  casadi_real* w = malloc(sizeof(casadi_real) * (sz_w + 1));
+  int flag = (arg && res && iw && w) ? 0 : -2;
+  int mem = vector_fields_checkout();
+  for (long long i = 0; i < n_points && !flag; ++i) {
+    arg[0] = x + i * %(nx)d;
+    arg[1] = p;
+    res[0] = out + i * %(nout)d;
+    flag = vector_fields(arg, res, iw, w, mem);
+  }
+  vector_fields_release(mem);
+  free(arg); free(res); free(iw); free(w);
+  return flag;
+}
+"""
+
+
+def build_ctypes(name, f, p, build, flags):
+    """CasADi C of the single-point ``f`` + the driver loop, compiled with gcc ``flags``."""
+    build.mkdir(parents=True, exist_ok=True)
+    cfile = f"{name}_vector_fields.c"
+    cg = ca.CodeGenerator(cfile)
+    cg.add(f)
+    cg.generate(str(build) + os.sep)
+    tag = "best" if "-ffast-math" in flags else "default"
+    driver = build / f"{name}_driver_{tag}.c"
+    n, m = f.size_out(0)
+    driver.write_text(DRIVER % {"cfile": cfile, "nx": f.nnz_in(0), "nout": n * m})
+    obj, so = build / f"{name}_driver_{tag}.o", build / f"{name}_driver_{tag}.so"
+    # Compile with ``flags``, link without them: gcc links crtfastmath.o into a -ffast-math
+    # shared object, and loading it would switch the whole process (numpy too) to
+    # flush-to-zero / denormals-are-zero.
+    compile_cmd = ["gcc", *flags, "-fPIC", "-c", str(driver), "-o", str(obj)]
+    link_cmd = ["gcc", "-shared", str(obj), "-o", str(so), "-lm"]
+    t0 = time.perf_counter()
+    for cmd in (compile_cmd, link_cmd):
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode:
+            raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr}")
+    seconds = time.perf_counter() - t0
+    cmd = compile_cmd
+    lib = ctypes.CDLL(str(so))
+    c_fn = lib.nhgen_vf_batch
+    c_fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_longlong]
+    c_fn.restype = ctypes.c_int
+    p_buf = np.ascontiguousarray(p, dtype=float) if p.size else np.zeros(1)
+
+    def call(x, out=None):
+        assert x.flags.c_contiguous and x.dtype == np.float64
+        if out is None:
+            out = np.empty((x.shape[0], m, n))  # per point: G column-major
+        flag = c_fn(x.ctypes.data, p_buf.ctypes.data, out.ctypes.data, x.shape[0])
+        if flag:
+            raise RuntimeError(f"vector_fields returned {flag}")
+        return out.transpose(0, 2, 1)  # (N, n, m) view, no copy
+
+    return call, seconds, " ".join(cmd)
+
+
+def from_map_result(dm, n_points, n, m):
+    """(n, m*N) DM of a serial map → (N, n, m) numpy."""
+    return dm.full().reshape(n, n_points, m).transpose(1, 0, 2)
+
+
+def compile_map(fun, directory, cname):
+    """CasADi C of the mapped ``fun``, compiled (-O3) and loaded via Importer + external."""
+    directory.mkdir(parents=True, exist_ok=True)
+    cg = ca.CodeGenerator(cname)
+    cg.add(fun)
+    cfile = cg.generate(str(directory) + os.sep)
+    importer = ca.Importer(cfile, "shell", {"extra_suffixes": [".so"], "compiler": "cc",
+                                            "compiler_flags": list(DEFAULT_FLAGS)})
+    return ca.external(fun.name(), importer)
+
+
+def bench_example(name, sizes, build_root, budget):
+    print(f"\n== {name}", flush=True)
+    folder = ROOT / "generated" / name
+    kernel_sha = {b: hashlib.sha256((folder / FILES[b]).read_bytes()).hexdigest() for b in FILES}
+    nk = load_kernels(folder)
+    ck = load_kernels(folder, "casadi")
+    f = ck.vector_fields
+    p_dm = ck.default_params()
+    p_np = np.array(p_dm, dtype=float).reshape(-1)
+    n, m = len(nk.STATE), len(nk.INPUTS)
+
+    t0 = time.perf_counter()
+    system = build_system(load_spec(ROOT / "examples" / f"{name}.yaml"))
+    baseline, ops = lambdify_baseline(system)
+    setup = {"build_system_and_lambdify_s": time.perf_counter() - t0, "G_count_ops_without_cse": ops,
+             "kernel_files_sha256": kernel_sha,
+             "kernels_match_this_runs_generation": (kernel_sha == FRESH[name]) if name in FRESH else None}
+    if name in FRESH and kernel_sha != FRESH[name]:
+        print("  NOTE: generated/ changed since part a; benchmarking the files on disk", flush=True)
+    print(f"  baseline setup (build_system + {n * m} lambdify): {setup['build_system_and_lambdify_s']:.2f} s; "
+          f"G has {ops} operations without cse", flush=True)
+
+    build = build_root / name
+    c_default, setup["gcc_default_s"], setup["gcc_default_cmd"] = build_ctypes(name, f, p_np, build, DEFAULT_FLAGS)
+    try:
+        c_best, setup["gcc_best_s"], setup["gcc_best_cmd"] = build_ctypes(name, f, p_np, build, BEST_FLAGS)
+        best_label = " ".join(BEST_FLAGS)
+    except RuntimeError as exc:  # -march=native unsupported: fall back to -O3 -ffast-math
+        print(f"  {exc}\n  falling back to -O3 -ffast-math", flush=True)
+        c_best, setup["gcc_best_s"], setup["gcc_best_cmd"] = build_ctypes(name, f, p_np, build, ("-O3", "-ffast-math"))
+        best_label = "-O3 -ffast-math"
+    setup["best_flags"] = best_label
+
+    t0 = time.perf_counter()
+    ext = ck.compile_c(str(build / "compile_c"), ("vector_fields",), DEFAULT_FLAGS)["vector_fields"]
+    setup["compile_c_s"] = time.perf_counter() - t0
+
+    records = []
+    what_if_layout = batch_last(nk)
+    for n_points in sizes:
+        x = sample_states(nk, n_points)
+        xT = np.asfortranarray(x.T)  # (n, N): one column per state, as CasADi's map expects
+        ref = nk.vector_fields(x, check=False)
+        sx_map = f.map(n_points, "serial")                # p repeated: input (np, N)
+        ext_map = ext.map(n_points, "serial")
+        sx_map_shared = f.map(f"vf_shared{n_points}", "serial", n_points, [1], [])  # p: (np, 1)
+        p_tiled = np.ascontiguousarray(np.tile(p_np, (n_points, 1)))  # (N, np) C = (np, N) col-major
+        t0 = time.perf_counter()
+        imp_map = compile_map(sx_map, build / f"map{n_points}", f"{name}_map{n_points}.c")
+        imp_map_shared = compile_map(sx_map_shared, build / f"map{n_points}", f"{name}_shared{n_points}.c")
+        map_compile_s = time.perf_counter() - t0
+        c_out = np.empty((n_points, m, n))
+
+        methods = [
+            ("numpy", "generated numpy, check=False", lambda: nk.vector_fields(x, check=False)),
+            ("numpy_check", "generated numpy, check=True", lambda: nk.vector_fields(x, check=True)),
+            ("lambdify", "plain lambdify per entry (baseline)", lambda: baseline(x)),
+            ("numpy_chunked", f"what-if: generated numpy on {CHUNK}-row chunks", lambda: chunked(nk)(x)),
+        ]
+        if what_if_layout is not None:
+            methods.append(("numpy_batch_last", "what-if: generated numpy, output batch-last",
+                            lambda: what_if_layout(x, check=False)))
+        methods += [
+            ("casadi_vm", "CasADi SX map(N), VM, DM in/out from Python",
+             lambda: from_map_result(sx_map(xT, p_dm), n_points, n, m)),
+            ("casadi_vm_buf", "CasADi SX map(N), VM, Function.buffer()",
+             buffer_call(sx_map, x, p_tiled, n, m)),
+            ("casadi_ext_map", "compile_c() external (-O3) .map(N), buffer()",
+             buffer_call(ext_map, x, p_tiled, n, m)),
+            ("casadi_imp_map", "C of map(N) via Importer (-O3), buffer()",
+             buffer_call(imp_map, x, p_tiled, n, m)),
+            ("casadi_imp_shared", "same, map with p shared (reduce_in=[1])",
+             buffer_call(imp_map_shared, x, p_np, n, m)),
+            ("c_O3", "C point fn + driver loop, gcc -O3, ctypes", lambda: c_default(x)),
+            ("c_O3_prealloc", "same, output buffer preallocated", lambda: c_default(x, c_out)),
+            ("c_best", f"same C, gcc {best_label}, ctypes", lambda: c_best(x)),
+        ]
+        print(f"  N = {n_points:.0e}  (map C via Importer compiled in {map_compile_s:.2f} s)", flush=True)
+        for key, label, fn in methods:
+            t0 = time.perf_counter()
+            got = fn()
+            first = time.perf_counter() - t0
+            diff = float(np.max(np.abs(got - ref)))
+            rec = {"example": name, "N": n_points, "method": key, "label": label, "max_abs_diff": diff,
+                   "valid": bool(diff < TOLERANCE)}
+            del got
+            if rec["valid"]:
+                seconds, k, loops = best_of(fn, first, budget)
+                rec.update(seconds=seconds, k=k, loops=loops, states_per_s=n_points / seconds)
+                print(f"    {label:<50} {seconds * 1e3:10.3f} ms  {n_points / seconds:12.4g} states/s"
+                      f"   (best of {k}x{loops}; diff {diff:.1e})", flush=True)
+            else:
+                rec.update(seconds=None, k=0, loops=0, states_per_s=None)
+                print(f"    {label:<50}  INVALID: max abs diff {diff:.3g} >= {TOLERANCE:g}; not timed",
+                      flush=True)
+            records.append(rec)
+        del methods, sx_map, sx_map_shared, ext_map, imp_map, imp_map_shared
+    return records, setup
+
+
+# --------------------------------------------------------------------------- c. summary
+
+def rate(records, name, n_points, method):
+    for r in records:
+        if r["example"] == name and r["N"] == n_points and r["method"] == method:
+            return r["states_per_s"]
+    return None
+
+
+RATIOS = [
+    ("numpy", "lambdify", "numpy CSE vs plain lambdify"),
+    ("numpy", "numpy_check", "numpy check=False vs check=True (cost of the domain check)"),
+    ("numpy_chunked", "numpy", "numpy chunked (what-if) vs numpy"),
+    ("numpy_chunked", "lambdify", "numpy chunked (what-if) vs plain lambdify"),
+    ("c_O3", "numpy", "compiled C -O3 (ctypes) vs numpy"),
+    ("c_O3", "lambdify", "compiled C -O3 (ctypes) vs plain lambdify"),
+    ("c_best", "numpy", "best compiled vs numpy"),
+    ("c_O3", "c_best", "default compiled (-O3) / best compiled"),
+    ("c_O3_prealloc", "c_O3", "C -O3 preallocated out vs allocating out"),
+    ("casadi_vm", "numpy", "CasADi VM map vs numpy"),
+    ("numpy_batch_last", "numpy", "numpy batch-last output (what-if) vs numpy"),
+    ("numpy_batch_last", "lambdify", "numpy batch-last output (what-if) vs plain lambdify"),
+    ("casadi_vm_buf", "casadi_vm", "CasADi VM: buffer() vs DM conversion"),
+    ("casadi_ext_map", "c_O3", "compile_c external .map (buffer) vs ctypes driver"),
+    ("casadi_imp_map", "c_O3", "Importer map(N) C (buffer) vs ctypes driver"),
+    ("casadi_imp_shared", "casadi_imp_map", "Importer map, p shared (reduce_in) vs p repeated"),
+]
+
+
+def summarize(records, sizes):
+    names = sorted({r["example"] for r in records}, key=THROUGHPUT_EXAMPLES.index)
+    methods = [m for m in dict.fromkeys(r["method"] for r in records)]
+    print("\nThroughput, states/s (higher is better)")
+    header = f"  {'example':<18} {'method':<18}" + "".join(f"{'N=%.0e' % n:>12}" for n in sizes)
+    print(header)
+    print("  " + "-" * (len(header) - 2))
+    for name in names:
+        for meth in methods:
+            cells = []
+            for n_points in sizes:
+                v = rate(records, name, n_points, meth)
+                cells.append(f"{v:12.4g}" if v else f"{'invalid':>12}")
+            print(f"  {name:<18} {meth:<18}" + "".join(cells))
+    ratios = []
+    print("\nRatios (throughput a / throughput b)")
+    for name in names:
+        for a, b, text in RATIOS:
+            for n_points in sizes:
+                va, vb = rate(records, name, n_points, a), rate(records, name, n_points, b)
+                if va and vb:
+                    ratios.append({"example": name, "N": n_points, "a": a, "b": b, "what": text,
+                                   "ratio": va / vb})
+        for a, b, text in RATIOS:
+            cells = [f"N={r['N']:.0e}: {r['ratio']:6.2f}x" for r in ratios
+                     if r["example"] == name and r["a"] == a and r["b"] == b]
+            if cells:
+                print(f"  {name}: {text:<58} " + "  ".join(cells))
+    return ratios
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="N = 1e3, 1e5 only")
+    ap.add_argument("--out", default=str(ROOT / "bench" / "out"), help="output directory")
+    ap.add_argument("--skip-generation", action="store_true", help="skip part a (debugging)")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    sizes = [1000, 100_000] if args.quick else [1000, 100_000, 1_000_000]
+    budget = 0.5 if args.quick else 1.0
+
+    started = time.perf_counter()
+    info = machine_info()
+    print(f"nhgen bench  {info['date']}  nproc={info['nproc']}  CPU: {info['cpu_model']}")
+    print(f"python {info['python']}, numpy {info['numpy']}, sympy {info['sympy']}, casadi {info['casadi']}, "
+          f"{info['gcc']}")
+
+    generation = []
+    if not args.skip_generation:
+        print("\na. Generation time (gen.pipeline.generate, numpy + casadi backends)")
+        generation = bench_generation()
+        print(f"  {'total':<22} {sum(r['seconds'] for r in generation):8.2f} s")
+
+    print("\nb. vector_fields throughput")
+    records, setups = [], {}
+    for name in THROUGHPUT_EXAMPLES:
+        recs, setup = bench_example(name, sizes, out / "build", budget)
+        records += recs
+        setups[name] = setup
+
+    ratios = summarize(records, sizes)
+    key = [r for r in ratios if r["example"] == "sphere_on_sphere" and r["a"] == "numpy"
+           and r["b"] == "lambdify" and r["N"] == max(sizes)]
+    if key:
+        r = key[0]["ratio"]
+        verdict = "MET" if r >= 10 else f"NOT met (misses by {10 / r:.1f}x)"
+        print(f"\nTarget: generated numpy >= 10x plain lambdify, sphere_on_sphere, N={max(sizes):.0e}: "
+              f"{r:.2f}x -> {verdict}")
+    elapsed = time.perf_counter() - started
+    print(f"\nwall time {elapsed:.1f} s")
+
+    info["loadavg_end"] = os.getloadavg()
+    info["subnormals_preserved"] = bool((np.array([1e-310]) * 1.0)[0] != 0.0)  # no FTZ/DAZ leaked
+    print(f"load average at start {info['loadavg_start'][0]:.2f}, at end {info['loadavg_end'][0]:.2f} "
+          f"(1-min; {info['nproc']} cores)")
+    result = {"machine": info, "quick": args.quick, "sizes": sizes, "tolerance": TOLERANCE,
+              "generation": generation, "setup": setups, "throughput": records, "ratios": ratios,
+              "wall_seconds": elapsed}
+    (out / "results.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+    print(f"wrote {out / 'results.json'}")
+
+
+if __name__ == "__main__":
+    main()
