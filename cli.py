@@ -89,6 +89,83 @@ def cmd_generate(args) -> int:
     return EXIT_OK
 
 
+def _kernels_for(spec_path, out_root, quiet):
+    """The generated numpy module of a spec, regenerated first if missing or stale."""
+    import json
+
+    from gen import __version__
+    from gen.emit import write_tree_atomic
+    from gen.pipeline import generate, spec_hash
+    from gen.runtime import load_kernels
+    from gen.spec import load_spec
+
+    spec = load_spec(spec_path)
+    folder = Path(out_root) / spec.name
+    manifest = folder / "manifest.json"
+    fresh = False
+    if manifest.is_file():
+        data = json.loads(manifest.read_text(encoding="utf-8"))
+        fresh = (data.get("spec_sha256") == spec_hash(spec.source_text)
+                 and data.get("generator_version") == __version__)
+    if not fresh:
+        print(f"generating {spec_path} → {folder}/", file=sys.stderr)
+        result = generate(spec_path, ("numpy", "casadi"), _progress(quiet))
+        write_tree_atomic(folder, result.files)
+    return spec, folder, load_kernels(folder)
+
+
+def cmd_plan(args) -> int:
+    import json
+
+    import numpy as np
+
+    from gen.planners.states import StateSyntaxError, parse_state
+
+    spec, folder, k = _kernels_for(args.spec, args.output, args.quiet)
+    try:
+        x0 = parse_state(args.from_, k.STATE, "--from")
+        xf = parse_state(args.to, k.STATE, "--to")
+    except StateSyntaxError as err:
+        print(f"nhgen: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        if args.method == "triangular":
+            from gen.planners.triangular import plan_triangular
+
+            plan = plan_triangular(k, x0, xf, T=args.T)
+            data = plan.as_json()
+            t, xs = plan.trajectory
+            interval = plan.T
+        else:
+            from gen.planners.ls import steer_ls
+
+            result = steer_ls(k, x0, xf, T=args.T)
+            data = result.as_json()
+            t, xs = result.trajectory
+            interval = None
+    except Exception as err:  # PlanningError, SingularityError: say what and where
+        print(f"nhgen: planning failed: {err}", file=sys.stderr)
+        return EXIT_FAILED
+    data = {"spec": spec.name, "state": list(k.STATE), "from": x0.tolist(), "to": xf.tolist(), **data}
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    print(f"{spec.name}: {args.method} plan, {len(data.get('lambdas', []))} intervals of T = {args.T:g}")
+    for name, value in data.get("mu", {}).items():
+        print(f"  {name} = {value:.10g}")
+    if "roots_found" in data:
+        print(f"  distinct roots found: {data['roots_found']} (kept the least total input "
+              f"Σ|λ| = {data['total_input']:.6g})")
+    print(f"final error (independent simulation of the generated ODE): {data['final_error']:.3e}")
+    print(f"plan written to {out}")
+    if args.plot:
+        from gen.planners.plot import plot_plan
+
+        plot_plan(t, np.asarray(xs), k.STATE, args.plot, f"{spec.name}: {args.method} plan", interval)
+        print(f"plot written to {args.plot}")
+    return EXIT_OK
+
+
 def cmd_analyze(args) -> int:
     from gen.contact import build_system
     from gen.lie import analyze
@@ -151,6 +228,32 @@ def build_parser() -> argparse.ArgumentParser:
                    help="seeded sample states for numeric ranks and singular points (default 200)")
     a.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     a.set_defaults(func=cmd_analyze)
+
+    pl = sub.add_parser("plan", help="plan a motion on the generated kernels and check it by simulation",
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        description="Steer SPEC's system from --from to --to. States are comma-separated "
+                                    "values in the generated module's STATE order, or name=value pairs; "
+                                    "values may be constant expressions such as -pi/4. The kernels are "
+                                    "(re)generated first when missing or stale. The final state and error "
+                                    "come from an independent simulation of the generated ODE.",
+                        epilog="examples:\n"
+                               "  nhgen plan examples/harmonic_on_plane.yaml \\\n"
+                               "      --from 'x_f=0,y_f=0,u_o=-pi/4,v_o=pi/4,psi=0' \\\n"
+                               "      --to 'x_f=2,y_f=1,u_o=pi/4,v_o=-pi/4,psi=0' --plot plan.png\n"
+                               "  nhgen plan examples/chained_form.yaml --method ls --from 0,0,0,0 --to 1,0.5,-0.5,0.3")
+    pl.add_argument("spec", metavar="SPEC")
+    pl.add_argument("--from", dest="from_", required=True, metavar="STATE")
+    pl.add_argument("--to", required=True, metavar="STATE")
+    pl.add_argument("--method", choices=("triangular", "ls"), default="triangular",
+                    help="triangular: seed 000's planner for a body of revolution on a plane (default); "
+                         "ls: Lafferriere–Sussmann steering (needs lie: in the spec)")
+    pl.add_argument("-T", "--T", type=float, default=1.0, help="interval length / horizon (default 1)")
+    pl.add_argument("--out", default="plan.json", metavar="FILE", help="plan file (default plan.json)")
+    pl.add_argument("--plot", metavar="FILE.png", help="also plot every coordinate over time")
+    pl.add_argument("-o", "--output", default="generated", metavar="DIR",
+                    help="where the generated kernels live (default generated/)")
+    pl.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    pl.set_defaults(func=cmd_plan)
 
     d = sub.add_parser("describe", help="print a spec's states, inputs, forms and fields",
                        formatter_class=argparse.RawDescriptionHelpFormatter,

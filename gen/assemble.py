@@ -22,9 +22,10 @@ def _kernel(system, name, args, matrix, shape, output_name, doc) -> Kernel:
 
 
 def system_module(system: ControlSystem, spec_hash: str, description: str = "",
-                  lie=None) -> KernelModule:
+                  lie=None, triangular=None) -> KernelModule:
     """The kernels of ``system``: fields, right-hand side, domain margins, surface forms,
-    and with a :class:`gen.lie.LieReport` the P. Hall fields, extended system and CFS."""
+    with a :class:`gen.lie.LieReport` the P. Hall fields, extended system and CFS, and with
+    a :class:`gen.triangular.TriangularForm` its fields, input map and flows."""
     n, m = system.n, system.m
     state_names = ", ".join(s.name for s in system.states)
     input_names = ", ".join(system.inputs)
@@ -67,6 +68,13 @@ def system_module(system: ControlSystem, spec_hash: str, description: str = "",
 
         more, constants = lie_kernels(lie, make, x, p)
         kernels += more
+    if triangular is not None:
+        from .triangular.kernels import triangular_kernels
+
+        more, extra = triangular_kernels(triangular, system.states,
+                                         lambda *args: _kernel(system, *args), x, p)
+        kernels += more
+        constants = {**constants, **extra}
     params = {s.name: float(v) for s, v in system.params.items()}
     return KernelModule(system.name, description, tuple(s.name for s in system.states),
                         system.inputs, params, tuple(d.description for d in system.domain),

@@ -44,7 +44,18 @@ def build_module(spec, progress=None):
     """``(KernelModule, notes)`` for ``spec``."""
     system = build_system(spec, progress)
     report = lie_report(spec, system, progress)
-    module = system_module(system, spec_hash(spec.source_text), spec.description or "", report)
+    triangular, why_not = None, None
+    if spec.system is None:
+        from .triangular import NotTriangular, triangular_form
+
+        try:
+            triangular = triangular_form(system)
+        except NotTriangular as err:
+            why_not = str(err)
+    module = system_module(system, spec_hash(spec.source_text), spec.description or "", report,
+                           triangular)
+    module.extra["triangular"] = ({"z": [s.name for s in triangular.z_states]} if triangular
+                                  else {"unavailable": why_not or "not a rolling-contact spec"})
     notes = ()
     if report is not None:
         from .lie.kernels import summary
@@ -71,6 +82,7 @@ def manifest(module: KernelModule, backends, files) -> str:
     }
     if "lie" in module.extra:
         data["lie"] = module.extra["lie"]
+    data["triangular_form"] = module.extra.get("triangular")
     return json.dumps(data, indent=2, sort_keys=False, ensure_ascii=False) + "\n"
 
 

@@ -22,6 +22,7 @@ import sympy
 from gen.contact import build_system
 from gen.geometry.surface import bind_abstract
 from gen.lie import analyze
+from gen.triangular import NotTriangular, triangular_form
 from gen.emit import write_tree_atomic
 from gen.pipeline import generate
 from gen.runtime import load_kernels
@@ -46,8 +47,10 @@ RANGES = {
     "torus_on_plane": {"x_f": PLANE, "y_f": PLANE, "u_o": ANY, "v_o": ELEVATION, "psi": ANY},
     "chained_form": {"x1": PLANE, "x2": PLANE, "x3": PLANE, "x4": PLANE},
 }
-# phall_rhs(h, v) takes no state: tests/test_lie_systems.py checks it against THEORY §5.
-STATELESS = {"phall_rhs"}
+# Kernels with other arguments, checked elsewhere: phall_rhs(h, v) against THEORY §5 in
+# tests/test_lie_systems.py; flow_w1(x, s, p) against ODE integration and CasADi in
+# tests/test_triangular.py.
+STATELESS = {"phall_rhs", "flow_w1"}
 
 
 def check_close(a, b, what, tol=RTOL):
@@ -97,6 +100,15 @@ class Reference:
                 lie["extended_fields"] = sympy.Matrix.hstack(*[report.fields[i] for i in report.extended])
             for name, matrix in lie.items():
                 self.shapes[name] = matrix.shape
+                self.fns[name] = _with_definitions(matrix, system, args)
+        try:
+            form = triangular_form(system) if spec.system is None else None
+        except NotTriangular:
+            form = None
+        if form is not None:
+            for name, matrix in (("triangular_fields", form.fields), ("input_map", form.input_map),
+                                 ("w2_rates", form.w2_rates)):
+                self.shapes[name] = matrix.shape if matrix.cols > 1 else (matrix.rows,)
                 self.fns[name] = _with_definitions(matrix, system, args)
         self.fns["rhs"] = sympy.lambdify(args + (tuple(u),), G * u, modules="mpmath", cse=True)
         self.kernels = tuple(self.fns)

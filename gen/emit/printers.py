@@ -53,6 +53,11 @@ class CasadiExprPrinter(_Names, PythonCodePrinter):
             return f"1/{self.parenthesize(expr.base, 1000)}"
         return super()._print_Pow(expr, rational=rational)
 
+    def _print_sinc(self, expr):
+        # sin(s)/s with its limit 1 at s = 0 (if_else discards the unselected 0/0).
+        s = self._print(expr.args[0])
+        return f"ca.if_else(ca.fabs({s}) < 1e-8, 1 - ({s})**2/6, ca.sin({s})/({s}))"
+
     def doprint(self, expr, assign_to=None):
         return super().doprint(expr, assign_to).replace("math.", "ca.")
 

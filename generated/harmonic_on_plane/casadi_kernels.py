@@ -20,12 +20,14 @@ DOMAIN_CONDITIONS = (
     'object: chart pole (v_o = ±π/2)',
     'contact f: curvature sum K_f + K̃_o is singular',
 )
-KERNELS = ('vector_fields', 'rhs', 'domain_margins', 'position_finger_f', 'frame_finger_f', 'metric_form_finger_f', 'curvature_form_finger_f', 'torsion_form_finger_f', 'position_object', 'frame_object', 'metric_form_object', 'curvature_form_object', 'torsion_form_object', 'hall_fields', 'extended_fields', 'phall_rhs')
+KERNELS = ('vector_fields', 'rhs', 'domain_margins', 'position_finger_f', 'frame_finger_f', 'metric_form_finger_f', 'curvature_form_finger_f', 'torsion_form_finger_f', 'position_object', 'frame_object', 'metric_form_object', 'curvature_form_object', 'torsion_form_object', 'hall_fields', 'extended_fields', 'phall_rhs', 'triangular_fields', 'input_map', 'flow_w1', 'w2_rates')
 HALL_BASIS = ('g1', 'g2', '[g1,g2]', '[g1,[g1,g2]]', '[g2,[g1,g2]]')
 GROWTH_VECTOR = (2, 3, 5)
 CONTROLLABLE = True
 BASIS = ('g1', 'g2', '[g1,g2]', '[g1,[g1,g2]]', '[g2,[g1,g2]]')
 BASIS_INDEX = (0, 1, 2, 3, 4)
+Z_STATE = ('u_o', 'v_o', 'psi', 'x_f', 'y_f')
+TRIANGULAR = True
 
 _C0 = 0.28209479177387814
 _C1 = -0.031539156525252
@@ -763,6 +765,142 @@ def _build_phall_rhs():
 
 
 phall_rhs = _build_phall_rhs()
+
+
+def _build_triangular_fields():
+    """Strictly triangular fields G̃ = G L, rows in Z_STATE order ('u_o', 'v_o', 'psi', 'x_f', 'y_f'); column j is the rate per unit w_j. Shape (..., 5, 2)."""
+    x = ca.SX.sym("x", 5)
+    p = ca.SX.sym("p", 0)
+    v_o = x[3]
+    psi = x[4]
+    _t0 = ca.sin(v_o)
+    _t1 = _C3*_t0
+    _t2 = (1/5)*_C2
+    _t3 = ca.cos(v_o)
+    rho_o = _C0 + _C1 + (3/40)*_C3*_C4*_t0**2 + _t1*_t2
+    d_rho_o__v_o = _C3*_t2*_t3 + (3/20)*_C4*_t1*_t3
+    _t4 = ca.sqrt(d_rho_o__v_o**2 + rho_o**2)
+    T_o_1 = (-d_rho_o__v_o + rho_o*ca.tan(v_o))/(_t4*rho_o)
+    M_o_22 = _t4
+    _t5 = rho_o*ca.cos(v_o)
+    _t6 = ca.cos(psi)
+    _t7 = ca.sin(psi)
+    out = ca.SX.zeros(5, 2)
+    out[0, 0] = 1
+    out[0, 1] = 0
+    out[1, 0] = 0
+    out[1, 1] = 1
+    out[2, 0] = T_o_1*_t5
+    out[2, 1] = 0
+    out[3, 0] = _t5*_t6
+    out[3, 1] = -M_o_22*_t7
+    out[4, 0] = -_t5*_t7
+    out[4, 1] = -M_o_22*_t6
+    return ca.Function("triangular_fields", [x, p], [out],
+                       ["x", "p"], ["Gt"])
+
+
+triangular_fields = _build_triangular_fields()
+
+
+def _build_input_map():
+    """Input transformation ω = L(x) w, with w = (u̇, v̇) of the object's chart coordinates in Z_STATE order. Shape (..., 2, 2)."""
+    x = ca.SX.sym("x", 5)
+    p = ca.SX.sym("p", 0)
+    v_o = x[3]
+    psi = x[4]
+    _t0 = ca.sin(v_o)
+    _t1 = _C2*_t0
+    _t2 = (1/5)*_C3
+    _t3 = _t0**2
+    _t4 = _C3*_C4
+    _t5 = ca.cos(v_o)
+    rho_o = _C0 + _C1 + _t1*_t2 + (3/40)*_t3*_t4
+    d_rho_o__v_o = _C2*_t2*_t5 + (3/20)*_t0*_t4*_t5
+    d_rho_o__v_o_v_o = (1/20)*_C3*(-3*_C4*_t3 + 3*_C4*_t5**2 - 4*_t1)
+    _t6 = d_rho_o__v_o**2
+    _t7 = rho_o**2
+    _t8 = _t6 + _t7
+    _t9 = ca.sqrt(_t8)
+    _t10 = 2*v_o
+    K_o_22 = (2*_t6 + _t7 - d_rho_o__v_o_v_o*rho_o)/_t8**(3/2)
+    K_o_11 = (1/2)*(d_rho_o__v_o*ca.sin(_t10) + rho_o*ca.cos(_t10) + rho_o)/(_t9*rho_o*ca.cos(v_o)**2)
+    M_o_22 = _t9
+    _t11 = ca.sin(psi)
+    _t12 = K_o_11*rho_o*ca.cos(v_o)
+    _t13 = ca.cos(psi)
+    _t14 = K_o_22*M_o_22
+    out = ca.SX.zeros(2, 2)
+    out[0, 0] = -_t11*_t12
+    out[0, 1] = -_t13*_t14
+    out[1, 0] = -_t12*_t13
+    out[1, 1] = _t11*_t14
+    return ca.Function("input_map", [x, p], [out],
+                       ["x", "p"], ["L"])
+
+
+input_map = _build_input_map()
+
+
+def _build_flow_w1():
+    """Exact flow of w = (λ, 0) for time t from x (closed form), in STATE order. Shape (..., 5)."""
+    x = ca.SX.sym("x", 5)
+    s = ca.SX.sym("s", 2)
+    p = ca.SX.sym("p", 0)
+    x_f = x[0]
+    y_f = x[1]
+    u_o = x[2]
+    v_o = x[3]
+    psi = x[4]
+    lam = s[0]
+    t = s[1]
+    _t0 = ca.sin(v_o)
+    _t1 = _C3*_t0
+    _t2 = (1/5)*_C2
+    _t3 = ca.cos(v_o)
+    rho_o = _C0 + _C1 + (3/40)*_C3*_C4*_t0**2 + _t1*_t2
+    d_rho_o__v_o = _C3*_t2*_t3 + (3/20)*_C4*_t1*_t3
+    T_o_1 = (-d_rho_o__v_o + rho_o*ca.tan(v_o))/(rho_o*ca.sqrt(d_rho_o__v_o**2 + rho_o**2))
+    _t4 = lam*t
+    _t5 = _t4*rho_o*ca.cos(v_o)
+    _t6 = T_o_1*_t5
+    _t7 = (1/2)*_t6
+    _t8 = _t7 + psi
+    _t9 = _t5*ca.if_else(ca.fabs(_t7) < 1e-8, 1 - (_t7)**2/6, ca.sin(_t7)/(_t7))
+    out = ca.SX.zeros(5)
+    out[0] = _t9*ca.cos(_t8) + x_f
+    out[1] = -_t9*ca.sin(_t8) + y_f
+    out[2] = _t4 + u_o
+    out[3] = v_o
+    out[4] = _t6 + psi
+    return ca.Function("flow_w1", [x, s, p], [out],
+                       ["x", "s", "p"], ["x_next"])
+
+
+flow_w1 = _build_flow_w1()
+
+
+def _build_w2_rates():
+    """(dx_f, dy_f) per unit w_2 at x (depends on v_o, psi only): integrate it over v_o for the flow of w = (0, λ). Shape (..., 2)."""
+    x = ca.SX.sym("x", 5)
+    p = ca.SX.sym("p", 0)
+    v_o = x[3]
+    psi = x[4]
+    _t0 = ca.sin(v_o)
+    _t1 = _C3*_t0
+    _t2 = (1/5)*_C2
+    _t3 = ca.cos(v_o)
+    rho_o = _C0 + _C1 + (3/40)*_C3*_C4*_t0**2 + _t1*_t2
+    d_rho_o__v_o = _C3*_t2*_t3 + (3/20)*_C4*_t1*_t3
+    M_o_22 = ca.sqrt(d_rho_o__v_o**2 + rho_o**2)
+    out = ca.SX.zeros(2)
+    out[0] = -M_o_22*ca.sin(psi)
+    out[1] = -M_o_22*ca.cos(psi)
+    return ca.Function("w2_rates", [x, p], [out],
+                       ["x", "p"], ["rates"])
+
+
+w2_rates = _build_w2_rates()
 
 
 def compile_c(directory, names=KERNELS, flags=("-O3",)):

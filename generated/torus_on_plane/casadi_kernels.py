@@ -20,12 +20,14 @@ DOMAIN_CONDITIONS = (
     'object: major + minor·cos(v_o) must stay positive',
     'contact f: curvature sum K_f + K̃_o is singular',
 )
-KERNELS = ('vector_fields', 'rhs', 'domain_margins', 'position_finger_f', 'frame_finger_f', 'metric_form_finger_f', 'curvature_form_finger_f', 'torsion_form_finger_f', 'position_object', 'frame_object', 'metric_form_object', 'curvature_form_object', 'torsion_form_object', 'hall_fields', 'extended_fields', 'phall_rhs')
+KERNELS = ('vector_fields', 'rhs', 'domain_margins', 'position_finger_f', 'frame_finger_f', 'metric_form_finger_f', 'curvature_form_finger_f', 'torsion_form_finger_f', 'position_object', 'frame_object', 'metric_form_object', 'curvature_form_object', 'torsion_form_object', 'hall_fields', 'extended_fields', 'phall_rhs', 'triangular_fields', 'input_map', 'flow_w1', 'w2_rates')
 HALL_BASIS = ('g1', 'g2', '[g1,g2]', '[g1,[g1,g2]]', '[g2,[g1,g2]]')
 GROWTH_VECTOR = (2, 3, 5)
 CONTROLLABLE = True
 BASIS = ('g1', 'g2', '[g1,g2]', '[g1,[g1,g2]]', '[g2,[g1,g2]]')
 BASIS_INDEX = (0, 1, 2, 3, 4)
+Z_STATE = ('u_o', 'v_o', 'psi', 'x_f', 'y_f')
+TRIANGULAR = True
 
 
 
@@ -440,6 +442,104 @@ def _build_phall_rhs():
 
 
 phall_rhs = _build_phall_rhs()
+
+
+def _build_triangular_fields():
+    """Strictly triangular fields G̃ = G L, rows in Z_STATE order ('u_o', 'v_o', 'psi', 'x_f', 'y_f'); column j is the rate per unit w_j. Shape (..., 5, 2)."""
+    x = ca.SX.sym("x", 5)
+    p = ca.SX.sym("p", 2)
+    v_o = x[3]
+    psi = x[4]
+    R = p[0]
+    r = p[1]
+    _t0 = ca.cos(psi)
+    _t1 = R + r*ca.cos(v_o)
+    _t2 = ca.sin(psi)
+    out = ca.SX.zeros(5, 2)
+    out[0, 0] = 1
+    out[0, 1] = 0
+    out[1, 0] = 0
+    out[1, 1] = 1
+    out[2, 0] = ca.sin(v_o)
+    out[2, 1] = 0
+    out[3, 0] = _t0*_t1
+    out[3, 1] = -_t2*r
+    out[4, 0] = -_t1*_t2
+    out[4, 1] = -_t0*r
+    return ca.Function("triangular_fields", [x, p], [out],
+                       ["x", "p"], ["Gt"])
+
+
+triangular_fields = _build_triangular_fields()
+
+
+def _build_input_map():
+    """Input transformation ω = L(x) w, with w = (u̇, v̇) of the object's chart coordinates in Z_STATE order. Shape (..., 2, 2)."""
+    x = ca.SX.sym("x", 5)
+    p = ca.SX.sym("p", 2)
+    v_o = x[3]
+    psi = x[4]
+    _t0 = ca.sin(psi)
+    _t1 = ca.cos(v_o)
+    _t2 = ca.cos(psi)
+    out = ca.SX.zeros(2, 2)
+    out[0, 0] = -_t0*_t1
+    out[0, 1] = -_t2
+    out[1, 0] = -_t1*_t2
+    out[1, 1] = _t0
+    return ca.Function("input_map", [x, p], [out],
+                       ["x", "p"], ["L"])
+
+
+input_map = _build_input_map()
+
+
+def _build_flow_w1():
+    """Exact flow of w = (λ, 0) for time t from x (closed form), in STATE order. Shape (..., 5)."""
+    x = ca.SX.sym("x", 5)
+    s = ca.SX.sym("s", 2)
+    p = ca.SX.sym("p", 2)
+    x_f = x[0]
+    y_f = x[1]
+    u_o = x[2]
+    v_o = x[3]
+    psi = x[4]
+    lam = s[0]
+    t = s[1]
+    R = p[0]
+    r = p[1]
+    _t0 = lam*t
+    _t1 = _t0*ca.sin(v_o)
+    _t2 = (1/2)*_t1
+    _t3 = _t2 + psi
+    _t4 = _t0*(R + r*ca.cos(v_o))*ca.if_else(ca.fabs(_t2) < 1e-8, 1 - (_t2)**2/6, ca.sin(_t2)/(_t2))
+    out = ca.SX.zeros(5)
+    out[0] = _t4*ca.cos(_t3) + x_f
+    out[1] = -_t4*ca.sin(_t3) + y_f
+    out[2] = _t0 + u_o
+    out[3] = v_o
+    out[4] = _t1 + psi
+    return ca.Function("flow_w1", [x, s, p], [out],
+                       ["x", "s", "p"], ["x_next"])
+
+
+flow_w1 = _build_flow_w1()
+
+
+def _build_w2_rates():
+    """(dx_f, dy_f) per unit w_2 at x (depends on v_o, psi only): integrate it over v_o for the flow of w = (0, λ). Shape (..., 2)."""
+    x = ca.SX.sym("x", 5)
+    p = ca.SX.sym("p", 2)
+    psi = x[4]
+    r = p[1]
+    out = ca.SX.zeros(2)
+    out[0] = -r*ca.sin(psi)
+    out[1] = -r*ca.cos(psi)
+    return ca.Function("w2_rates", [x, p], [out],
+                       ["x", "p"], ["rates"])
+
+
+w2_rates = _build_w2_rates()
 
 
 def compile_c(directory, names=KERNELS, flags=("-O3",)):

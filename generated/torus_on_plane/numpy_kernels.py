@@ -22,12 +22,14 @@ DOMAIN_CONDITIONS = (
     'object: major + minor·cos(v_o) must stay positive',
     'contact f: curvature sum K_f + K̃_o is singular',
 )
-KERNELS = ('vector_fields', 'rhs', 'domain_margins', 'position_finger_f', 'frame_finger_f', 'metric_form_finger_f', 'curvature_form_finger_f', 'torsion_form_finger_f', 'position_object', 'frame_object', 'metric_form_object', 'curvature_form_object', 'torsion_form_object', 'hall_fields', 'extended_fields', 'phall_rhs')
+KERNELS = ('vector_fields', 'rhs', 'domain_margins', 'position_finger_f', 'frame_finger_f', 'metric_form_finger_f', 'curvature_form_finger_f', 'torsion_form_finger_f', 'position_object', 'frame_object', 'metric_form_object', 'curvature_form_object', 'torsion_form_object', 'hall_fields', 'extended_fields', 'phall_rhs', 'triangular_fields', 'input_map', 'flow_w1', 'w2_rates')
 HALL_BASIS = ('g1', 'g2', '[g1,g2]', '[g1,[g1,g2]]', '[g2,[g1,g2]]')
 GROWTH_VECTOR = (2, 3, 5)
 CONTROLLABLE = True
 BASIS = ('g1', 'g2', '[g1,g2]', '[g1,[g1,g2]]', '[g2,[g1,g2]]')
 BASIS_INDEX = (0, 1, 2, 3, 4)
+Z_STATE = ('u_o', 'v_o', 'psi', 'x_f', 'y_f')
+TRIANGULAR = True
 DOMAIN_TOLERANCE = 1e-9
 BLOCK = 4096  # points per block: keeps a kernel's temporaries in cache
 
@@ -642,4 +644,139 @@ def _phall_rhs_block(h, v, params):
     out[2] = _t0 + v3
     out[3] = (1/2)*(h1)**2*v2 + h1*v3 + v4
     out[4] = _t0*h2 + h2*v3 + v5
+    return out
+
+
+def triangular_fields(x, p=None, *, check=True):
+    """Strictly triangular fields G̃ = G L, rows in Z_STATE order ('u_o', 'v_o', 'psi', 'x_f', 'y_f'); column j is the rate per unit w_j. Shape (..., 5, 2).
+
+    Arguments:
+        x: state, last axis (x_f, y_f, u_o, v_o, psi).
+        p: parameters, last axis (R, r); None uses PARAMS' defaults.
+    """
+    x = _batch(x, 5, "x")
+    params, p_batch = _params(p)
+    if check:
+        check_domain(x, p, "triangular_fields")
+    return _blocked(_triangular_fields_block, (5, 2), (x, ),
+params, p_batch)
+
+
+def _triangular_fields_block(x, params):
+    """One block of triangular_fields: arguments batch-last (size, B); returns the entries, shape (10, B)."""
+    v_o = x[3]
+    psi = x[4]
+    R = params[0]
+    r = params[1]
+    _t0 = np.cos(psi)
+    _t1 = R + r*np.cos(v_o)
+    _t2 = np.sin(psi)
+    out = np.empty((10, x.shape[1]))
+    out[0] = 1
+    out[1] = 0
+    out[2] = 0
+    out[3] = 1
+    out[4] = np.sin(v_o)
+    out[5] = 0
+    out[6] = _t0*_t1
+    out[7] = -_t2*r
+    out[8] = -_t1*_t2
+    out[9] = -_t0*r
+    return out
+
+
+def input_map(x, p=None, *, check=True):
+    """Input transformation ω = L(x) w, with w = (u̇, v̇) of the object's chart coordinates in Z_STATE order. Shape (..., 2, 2).
+
+    Arguments:
+        x: state, last axis (x_f, y_f, u_o, v_o, psi).
+        p: parameters, last axis (R, r); None uses PARAMS' defaults.
+    """
+    x = _batch(x, 5, "x")
+    params, p_batch = _params(p)
+    if check:
+        check_domain(x, p, "input_map")
+    return _blocked(_input_map_block, (2, 2), (x, ),
+params, p_batch)
+
+
+def _input_map_block(x, params):
+    """One block of input_map: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    v_o = x[3]
+    psi = x[4]
+    _t0 = np.sin(psi)
+    _t1 = np.cos(v_o)
+    _t2 = np.cos(psi)
+    out = np.empty((4, x.shape[1]))
+    out[0] = -_t0*_t1
+    out[1] = -_t2
+    out[2] = -_t1*_t2
+    out[3] = _t0
+    return out
+
+
+def flow_w1(x, s, p=None, *, check=True):
+    """Exact flow of w = (λ, 0) for time t from x (closed form), in STATE order. Shape (..., 5).
+
+    Arguments:
+        x: state, last axis (x_f, y_f, u_o, v_o, psi).
+        s: flow input: (λ, t), w = (λ, 0) held for time t.
+        p: parameters, last axis (R, r); None uses PARAMS' defaults.
+    """
+    x = _batch(x, 5, "x")
+    s = _batch(s, 2, "s")
+    params, p_batch = _params(p)
+    if check:
+        check_domain(x, p, "flow_w1")
+    return _blocked(_flow_w1_block, (5,), (x, s, ),
+params, p_batch)
+
+
+def _flow_w1_block(x, s, params):
+    """One block of flow_w1: arguments batch-last (size, B); returns the entries, shape (5, B)."""
+    x_f = x[0]
+    y_f = x[1]
+    u_o = x[2]
+    v_o = x[3]
+    psi = x[4]
+    lam = s[0]
+    t = s[1]
+    R = params[0]
+    r = params[1]
+    _t0 = lam*t
+    _t1 = _t0*np.sin(v_o)
+    _t2 = (1/2)*_t1
+    _t3 = _t2 + psi
+    _t4 = _t0*(R + r*np.cos(v_o))*np.sinc(_t2/np.pi)
+    out = np.empty((5, x.shape[1]))
+    out[0] = _t4*np.cos(_t3) + x_f
+    out[1] = -_t4*np.sin(_t3) + y_f
+    out[2] = _t0 + u_o
+    out[3] = v_o
+    out[4] = _t1 + psi
+    return out
+
+
+def w2_rates(x, p=None, *, check=True):
+    """(dx_f, dy_f) per unit w_2 at x (depends on v_o, psi only): integrate it over v_o for the flow of w = (0, λ). Shape (..., 2).
+
+    Arguments:
+        x: state, last axis (x_f, y_f, u_o, v_o, psi).
+        p: parameters, last axis (R, r); None uses PARAMS' defaults.
+    """
+    x = _batch(x, 5, "x")
+    params, p_batch = _params(p)
+    if check:
+        check_domain(x, p, "w2_rates")
+    return _blocked(_w2_rates_block, (2,), (x, ),
+params, p_batch)
+
+
+def _w2_rates_block(x, params):
+    """One block of w2_rates: arguments batch-last (size, B); returns the entries, shape (2, B)."""
+    psi = x[4]
+    r = params[1]
+    out = np.empty((2, x.shape[1]))
+    out[0] = -r*np.sin(psi)
+    out[1] = -r*np.cos(psi)
     return out
