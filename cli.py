@@ -137,11 +137,14 @@ def cmd_plan(args) -> int:
             t, xs = plan.trajectory
             interval = plan.T
         else:
-            from gen.planners.ls import steer_ls
+            from gen.planners.ls import plan_json, steer_ls
 
+            if not getattr(k, "BASIS", ()):
+                raise ValueError("the ls method needs an extended system: add lie: {depth: N} to "
+                                 "the spec (and check `nhgen analyze` says it is controllable)")
             result = steer_ls(k, x0, xf, T=args.T)
-            data = result.as_json()
-            t, xs = result.trajectory
+            data = plan_json(result, k.HALL_BASIS)
+            t, xs = result.trajectory.t, result.trajectory.x
             interval = None
     except Exception as err:  # PlanningError, SingularityError: say what and where
         print(f"nhgen: planning failed: {err}", file=sys.stderr)
@@ -150,7 +153,11 @@ def cmd_plan(args) -> int:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
-    print(f"{spec.name}: {args.method} plan, {len(data.get('lambdas', []))} intervals of T = {args.T:g}")
+    if args.method == "triangular":
+        print(f"{spec.name}: triangular plan ({data['variant']}), {len(data['lambdas'])} intervals of T = {args.T:g}")
+    else:
+        print(f"{spec.name}: LS plan, {len(data['lambdas'])} piecewise-constant segments, total time "
+              f"{data['T']:.4g}, {data['iterations']} passes over {data['waypoints']} waypoint(s)")
     for name, value in data.get("mu", {}).items():
         print(f"  {name} = {value:.10g}")
     if "roots_found" in data:
