@@ -53,6 +53,8 @@ def _blocked(block, shape, arrays, params, p_batch):
     computed batch-last and transposed into the (..., *shape) result, so temporaries stay
     in cache however large the batch.
     """
+    if not p_batch and all(a.ndim == 1 for a in arrays):  # one point: skip the batching
+        return block(*(a[:, None] for a in arrays), params)[:, 0].reshape(shape)
     batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays), p_batch)
     count = int(np.prod(batch, dtype=np.int64))
     flat = [np.broadcast_to(a, batch + a.shape[-1:]).reshape(count, a.shape[-1]) for a in arrays]
