@@ -43,6 +43,9 @@ class Kernel:
     output_name: str
     doc: str
     definitions: tuple[tuple[sympy.Symbol, sympy.Expr], ...] = ()
+    # (kernel name, columns): this kernel is those last-axis columns of an earlier kernel
+    # with the same arguments, so emitters call it instead of repeating its expressions.
+    select: tuple | None = None
 
     def entries(self) -> list[sympy.Expr]:
         return list(self.output)

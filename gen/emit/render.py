@@ -46,6 +46,12 @@ def _index(shape, flat):
 
 
 def _kernel_context(kernel, pool, printer):
+    if kernel.select is not None:
+        return {"name": kernel.name, "doc": kernel.doc, "shape": list(kernel.shape),
+                "output_name": kernel.output_name, "checked": True,
+                "args": [{"name": a.name, "size": len(a.symbols), "description": a.description}
+                         for a in kernel.args],
+                "select": {"source": kernel.select[0], "columns": list(kernel.select[1])}}
     body = kernel_body(kernel, pool)
     used = set()
     for _, e in body.temporaries:
@@ -72,6 +78,7 @@ def _kernel_context(kernel, pool, printer):
         "temporaries": [(local_name(t), printer.doprint(e)) for t, e in body.temporaries],
         "outputs": [{"index": list(_index(kernel.shape, i)), "expr": printer.doprint(e)}
                     for i, e in enumerate(body.outputs)],
+        "select": None,
     }
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import sympy
 
 from ..ir import Argument
@@ -38,9 +40,11 @@ def lie_kernels(report: LieReport, make_kernel, x: Argument, p: Argument):
     if report.extended_problem is None:
         chosen = report.extended
         extended = sympy.Matrix.hstack(*[report.fields[i] for i in chosen])
-        kernels.append(make_kernel(
+        selected = make_kernel(
             "extended_fields", (x, p), extended, (n, len(chosen)), "B",
-            f"Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM. Shape (..., {n}, {len(chosen)})."))
+            f"Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM: the BASIS_INDEX "
+            f"columns of hall_fields. Shape (..., {n}, {len(chosen)}).")
+        kernels.append(dataclasses.replace(selected, select=("hall_fields", tuple(chosen))))
         h = Argument("h", tuple(symbol(f"h{i + 1}") for i in range(len(basis))),
                      "backward P. Hall coordinates, last axis in HALL_BASIS order")
         v = Argument("v", tuple(symbol(f"v{i + 1}") for i in range(len(basis))),

@@ -133,28 +133,10 @@ hall_fields = _build_hall_fields()
 
 
 def _build_extended_fields():
-    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM. Shape (..., 4, 4)."""
+    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM: the BASIS_INDEX columns of hall_fields. Shape (..., 4, 4)."""
     x = ca.SX.sym("x", 4)
     p = ca.SX.sym("p", 0)
-    x2 = x[1]
-    x3 = x[2]
-    out = ca.SX.zeros(4, 4)
-    out[0, 0] = 1
-    out[0, 1] = 0
-    out[0, 2] = 0
-    out[0, 3] = 0
-    out[1, 0] = 0
-    out[1, 1] = 1
-    out[1, 2] = 0
-    out[1, 3] = 0
-    out[2, 0] = x2
-    out[2, 1] = 0
-    out[2, 2] = -1
-    out[2, 3] = 0
-    out[3, 0] = x3
-    out[3, 1] = 0
-    out[3, 2] = 0
-    out[3, 3] = 1
+    out = hall_fields(x, p)[:, [0, 1, 2, 3]]
     return ca.Function("extended_fields", [x, p], [out],
                        ["x", "p"], ["B"])
 

@@ -232,42 +232,13 @@ def _hall_fields_block(x, params):
 
 
 def extended_fields(x, p=None, *, check=True):
-    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM. Shape (..., 4, 4).
+    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM: the BASIS_INDEX columns of hall_fields. Shape (..., 4, 4).
 
     Arguments:
         x: state, last axis (x1, x2, x3, x4).
         p: parameters, last axis (); None uses PARAMS' defaults.
     """
-    x = _batch(x, 4, "x")
-    params, p_batch = _params(p)
-    if check:
-        check_domain(x, p, "extended_fields")
-    return _blocked(_extended_fields_block, (4, 4), (x, ),
-params, p_batch)
-
-
-def _extended_fields_block(x, params):
-    """One block of extended_fields: arguments batch-last (size, B); returns the entries, shape (16, B)."""
-    x2 = x[1]
-    x3 = x[2]
-    out = np.empty((16, x.shape[1]))
-    out[0] = 1
-    out[1] = 0
-    out[2] = 0
-    out[3] = 0
-    out[4] = 0
-    out[5] = 1
-    out[6] = 0
-    out[7] = 0
-    out[8] = x2
-    out[9] = 0
-    out[10] = -1
-    out[11] = 0
-    out[12] = x3
-    out[13] = 0
-    out[14] = 0
-    out[15] = 1
-    return out
+    return hall_fields(x, p, check=check)[..., [0, 1, 2, 3]]
 
 
 def phall_rhs(h, v, ):

@@ -342,47 +342,10 @@ hall_fields = _build_hall_fields()
 
 
 def _build_extended_fields():
-    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM. Shape (..., 5, 5)."""
+    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM: the BASIS_INDEX columns of hall_fields. Shape (..., 5, 5)."""
     x = ca.SX.sym("x", 5)
     p = ca.SX.sym("p", 1)
-    u_o = x[2]
-    psi = x[4]
-    r_o = p[0]
-    _t0 = ca.sin(psi)
-    _t1 = -_t0
-    _t2 = ca.cos(psi)
-    _t3 = 1/(ca.cos(u_o))
-    _t4 = -_t2*_t3
-    _t5 = _t0*_t3
-    _t6 = ca.tan(u_o)
-    _t7 = _t2*_t6
-    _t8 = _t0*_t6
-    out = ca.SX.zeros(5, 5)
-    out[0, 0] = 0
-    out[0, 1] = -r_o
-    out[0, 2] = 0
-    out[0, 3] = 0
-    out[0, 4] = 0
-    out[1, 0] = r_o
-    out[1, 1] = 0
-    out[1, 2] = 0
-    out[1, 3] = 0
-    out[1, 4] = 0
-    out[2, 0] = _t1
-    out[2, 1] = -_t2
-    out[2, 2] = 0
-    out[2, 3] = _t2
-    out[2, 4] = _t1
-    out[3, 0] = _t4
-    out[3, 1] = _t5
-    out[3, 2] = 0
-    out[3, 3] = -_t5
-    out[3, 4] = _t4
-    out[4, 0] = _t7
-    out[4, 1] = -_t8
-    out[4, 2] = 1
-    out[4, 3] = _t8
-    out[4, 4] = _t7
+    out = hall_fields(x, p)[:, [0, 1, 2, 3, 4]]
     return ca.Function("extended_fields", [x, p], [out],
                        ["x", "p"], ["B"])
 

@@ -531,61 +531,13 @@ def _hall_fields_block(x, params):
 
 
 def extended_fields(x, p=None, *, check=True):
-    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM. Shape (..., 5, 5).
+    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM: the BASIS_INDEX columns of hall_fields. Shape (..., 5, 5).
 
     Arguments:
         x: state, last axis (x_f, y_f, u_o, v_o, psi).
         p: parameters, last axis (r_o); None uses PARAMS' defaults.
     """
-    x = _batch(x, 5, "x")
-    params, p_batch = _params(p)
-    if check:
-        check_domain(x, p, "extended_fields")
-    return _blocked(_extended_fields_block, (5, 5), (x, ),
-params, p_batch)
-
-
-def _extended_fields_block(x, params):
-    """One block of extended_fields: arguments batch-last (size, B); returns the entries, shape (25, B)."""
-    u_o = x[2]
-    psi = x[4]
-    r_o = params[0]
-    _t0 = np.sin(psi)
-    _t1 = -_t0
-    _t2 = np.cos(psi)
-    _t3 = 1/(np.cos(u_o))
-    _t4 = -_t2*_t3
-    _t5 = _t0*_t3
-    _t6 = np.tan(u_o)
-    _t7 = _t2*_t6
-    _t8 = _t0*_t6
-    out = np.empty((25, x.shape[1]))
-    out[0] = 0
-    out[1] = -r_o
-    out[2] = 0
-    out[3] = 0
-    out[4] = 0
-    out[5] = r_o
-    out[6] = 0
-    out[7] = 0
-    out[8] = 0
-    out[9] = 0
-    out[10] = _t1
-    out[11] = -_t2
-    out[12] = 0
-    out[13] = _t2
-    out[14] = _t1
-    out[15] = _t4
-    out[16] = _t5
-    out[17] = 0
-    out[18] = -_t5
-    out[19] = _t4
-    out[20] = _t7
-    out[21] = -_t8
-    out[22] = 1
-    out[23] = _t8
-    out[24] = _t7
-    return out
+    return hall_fields(x, p, check=check)[..., [0, 1, 2, 3, 4]]
 
 
 def phall_rhs(h, v, ):

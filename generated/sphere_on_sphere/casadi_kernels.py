@@ -398,71 +398,10 @@ hall_fields = _build_hall_fields()
 
 
 def _build_extended_fields():
-    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM. Shape (..., 5, 5)."""
+    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM: the BASIS_INDEX columns of hall_fields. Shape (..., 5, 5)."""
     x = ca.SX.sym("x", 5)
     p = ca.SX.sym("p", 2)
-    u_f = x[0]
-    u_o = x[2]
-    psi = x[4]
-    r_o = p[0]
-    r_f = p[1]
-    _t0 = r_f + r_o
-    _t1 = 1/(_t0)
-    _t2 = _t1*r_o
-    _t3 = ca.cos(u_f)
-    _t4 = _t0**(-2)
-    _t5 = ca.sin(u_f)
-    _t6 = r_o**2
-    _t7 = _t3**(-2)
-    _t8 = _t6*_t7
-    _t9 = _t0**(-3)
-    _t10 = r_o**3/_t3**3
-    _t11 = ca.sin(psi)
-    _t12 = _t1*r_f
-    _t13 = _t11*_t12
-    _t14 = ca.cos(psi)
-    _t15 = _t12*_t14
-    _t16 = r_f**2
-    _t17 = 1/(_t16 + _t6 + 2*r_f*r_o)
-    _t18 = ca.tan(u_f)
-    _t19 = _t18*r_o
-    _t20 = _t19*r_f
-    _t21 = _t16 - _t6
-    _t22 = -_t21
-    _t23 = _t9*r_f
-    _t24 = _t14*_t23
-    _t25 = _t16 - 2*_t8
-    _t26 = _t11*_t23
-    _t27 = 1/(ca.cos(u_o))
-    _t28 = ca.tan(u_o)
-    _t29 = _t14*_t28
-    _t30 = _t29*r_f
-    out = ca.SX.zeros(5, 5)
-    out[0, 0] = 0
-    out[0, 1] = _t2
-    out[0, 2] = 0
-    out[0, 3] = 0
-    out[0, 4] = 0
-    out[1, 0] = -_t2/_t3
-    out[1, 1] = 0
-    out[1, 2] = _t4*_t5*_t8
-    out[1, 3] = 0
-    out[1, 4] = _t10*_t9*(_t5**2 + 1)
-    out[2, 0] = _t13
-    out[2, 1] = _t15
-    out[2, 2] = -_t11*_t17*_t20
-    out[2, 3] = _t22*_t24
-    out[2, 4] = _t25*_t26
-    out[3, 0] = _t15*_t27
-    out[3, 1] = -_t13*_t27
-    out[3, 2] = -_t14*_t20*_t27*_t4
-    out[3, 3] = _t21*_t26*_t27
-    out[3, 4] = _t24*_t25*_t27
-    out[4, 0] = _t1*(_t18*r_o - _t30)
-    out[4, 1] = _t13*_t28
-    out[4, 2] = _t17*(_t16 + _t19*_t30 - _t8)
-    out[4, 3] = _t22*_t26*_t28
-    out[4, 4] = _t9*(-2*_t10*_t5 + 2*_t14*_t28*_t6*_t7*r_f + _t16*_t18*r_o - _t29*r_f**3)
+    out = hall_fields(x, p)[:, [0, 1, 2, 3, 4]]
     return ca.Function("extended_fields", [x, p], [out],
                        ["x", "p"], ["B"])
 

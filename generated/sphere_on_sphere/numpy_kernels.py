@@ -587,85 +587,13 @@ def _hall_fields_block(x, params):
 
 
 def extended_fields(x, p=None, *, check=True):
-    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM. Shape (..., 5, 5).
+    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM: the BASIS_INDEX columns of hall_fields. Shape (..., 5, 5).
 
     Arguments:
         x: state, last axis (u_f, v_f, u_o, v_o, psi).
         p: parameters, last axis (r_o, r_f); None uses PARAMS' defaults.
     """
-    x = _batch(x, 5, "x")
-    params, p_batch = _params(p)
-    if check:
-        check_domain(x, p, "extended_fields")
-    return _blocked(_extended_fields_block, (5, 5), (x, ),
-params, p_batch)
-
-
-def _extended_fields_block(x, params):
-    """One block of extended_fields: arguments batch-last (size, B); returns the entries, shape (25, B)."""
-    u_f = x[0]
-    u_o = x[2]
-    psi = x[4]
-    r_o = params[0]
-    r_f = params[1]
-    _t0 = r_f + r_o
-    _t1 = 1/(_t0)
-    _t2 = _t1*r_o
-    _t3 = np.cos(u_f)
-    _t4 = _t0**(-2.0)
-    _t5 = np.sin(u_f)
-    _t6 = (r_o)**2
-    _t7 = _t3**(-2.0)
-    _t8 = _t6*_t7
-    _t9 = _t0**(-3.0)
-    _t10 = (r_o)**3/(_t3)**3
-    _t11 = np.sin(psi)
-    _t12 = _t1*r_f
-    _t13 = _t11*_t12
-    _t14 = np.cos(psi)
-    _t15 = _t12*_t14
-    _t16 = (r_f)**2
-    _t17 = 1/(_t16 + _t6 + 2*r_f*r_o)
-    _t18 = np.tan(u_f)
-    _t19 = _t18*r_o
-    _t20 = _t19*r_f
-    _t21 = _t16 - _t6
-    _t22 = -_t21
-    _t23 = _t9*r_f
-    _t24 = _t14*_t23
-    _t25 = _t16 - 2*_t8
-    _t26 = _t11*_t23
-    _t27 = 1/(np.cos(u_o))
-    _t28 = np.tan(u_o)
-    _t29 = _t14*_t28
-    _t30 = _t29*r_f
-    out = np.empty((25, x.shape[1]))
-    out[0] = 0
-    out[1] = _t2
-    out[2] = 0
-    out[3] = 0
-    out[4] = 0
-    out[5] = -_t2/_t3
-    out[6] = 0
-    out[7] = _t4*_t5*_t8
-    out[8] = 0
-    out[9] = _t10*_t9*((_t5)**2 + 1)
-    out[10] = _t13
-    out[11] = _t15
-    out[12] = -_t11*_t17*_t20
-    out[13] = _t22*_t24
-    out[14] = _t25*_t26
-    out[15] = _t15*_t27
-    out[16] = -_t13*_t27
-    out[17] = -_t14*_t20*_t27*_t4
-    out[18] = _t21*_t26*_t27
-    out[19] = _t24*_t25*_t27
-    out[20] = _t1*(_t18*r_o - _t30)
-    out[21] = _t13*_t28
-    out[22] = _t17*(_t16 + _t19*_t30 - _t8)
-    out[23] = _t22*_t26*_t28
-    out[24] = _t9*(-2*_t10*_t5 + 2*_t14*_t28*_t6*_t7*r_f + _t16*_t18*r_o - _t29*(r_f)**3)
-    return out
+    return hall_fields(x, p, check=check)[..., [0, 1, 2, 3, 4]]
 
 
 def phall_rhs(h, v, ):

@@ -364,54 +364,10 @@ hall_fields = _build_hall_fields()
 
 
 def _build_extended_fields():
-    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM. Shape (..., 5, 5)."""
+    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM: the BASIS_INDEX columns of hall_fields. Shape (..., 5, 5)."""
     x = ca.SX.sym("x", 5)
     p = ca.SX.sym("p", 2)
-    v_o = x[3]
-    psi = x[4]
-    R = p[0]
-    r = p[1]
-    _t0 = 2*psi
-    _t1 = 1/(ca.cos(v_o))
-    _t2 = R*_t1
-    _t3 = _t2*ca.sin(_t0)
-    _t4 = (1/2)*_t3
-    _t5 = ca.cos(psi)
-    _t6 = _t2*ca.cos(_t0)
-    _t7 = -_t3
-    _t8 = ca.sin(psi)
-    _t9 = -_t1*_t8
-    _t10 = _t1*_t5
-    _t11 = -_t5
-    _t12 = ca.tan(v_o)
-    _t13 = -_t12*_t8
-    _t14 = _t12*_t5
-    out = ca.SX.zeros(5, 5)
-    out[0, 0] = -_t4
-    out[0, 1] = -_t2*_t5**2 - r
-    out[0, 2] = 0
-    out[0, 3] = _t6
-    out[0, 4] = _t7
-    out[1, 0] = _t2*_t8**2 + r
-    out[1, 1] = _t4
-    out[1, 2] = 0
-    out[1, 3] = _t7
-    out[1, 4] = -_t6
-    out[2, 0] = _t9
-    out[2, 1] = -_t10
-    out[2, 2] = 0
-    out[2, 3] = _t10
-    out[2, 4] = _t9
-    out[3, 0] = _t11
-    out[3, 1] = _t8
-    out[3, 2] = 0
-    out[3, 3] = -_t8
-    out[3, 4] = _t11
-    out[4, 0] = _t13
-    out[4, 1] = -_t14
-    out[4, 2] = 1
-    out[4, 3] = _t14
-    out[4, 4] = _t13
+    out = hall_fields(x, p)[:, [0, 1, 2, 3, 4]]
     return ca.Function("extended_fields", [x, p], [out],
                        ["x", "p"], ["B"])
 

@@ -553,68 +553,13 @@ def _hall_fields_block(x, params):
 
 
 def extended_fields(x, p=None, *, check=True):
-    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM. Shape (..., 5, 5).
+    """Extended system b_1 … b_s (columns, in BASIS order) spanning T_xM: the BASIS_INDEX columns of hall_fields. Shape (..., 5, 5).
 
     Arguments:
         x: state, last axis (x_f, y_f, u_o, v_o, psi).
         p: parameters, last axis (R, r); None uses PARAMS' defaults.
     """
-    x = _batch(x, 5, "x")
-    params, p_batch = _params(p)
-    if check:
-        check_domain(x, p, "extended_fields")
-    return _blocked(_extended_fields_block, (5, 5), (x, ),
-params, p_batch)
-
-
-def _extended_fields_block(x, params):
-    """One block of extended_fields: arguments batch-last (size, B); returns the entries, shape (25, B)."""
-    v_o = x[3]
-    psi = x[4]
-    R = params[0]
-    r = params[1]
-    _t0 = 2*psi
-    _t1 = 1/(np.cos(v_o))
-    _t2 = R*_t1
-    _t3 = _t2*np.sin(_t0)
-    _t4 = (1/2)*_t3
-    _t5 = np.cos(psi)
-    _t6 = _t2*np.cos(_t0)
-    _t7 = -_t3
-    _t8 = np.sin(psi)
-    _t9 = -_t1*_t8
-    _t10 = _t1*_t5
-    _t11 = -_t5
-    _t12 = np.tan(v_o)
-    _t13 = -_t12*_t8
-    _t14 = _t12*_t5
-    out = np.empty((25, x.shape[1]))
-    out[0] = -_t4
-    out[1] = -_t2*(_t5)**2 - r
-    out[2] = 0
-    out[3] = _t6
-    out[4] = _t7
-    out[5] = _t2*(_t8)**2 + r
-    out[6] = _t4
-    out[7] = 0
-    out[8] = _t7
-    out[9] = -_t6
-    out[10] = _t9
-    out[11] = -_t10
-    out[12] = 0
-    out[13] = _t10
-    out[14] = _t9
-    out[15] = _t11
-    out[16] = _t8
-    out[17] = 0
-    out[18] = -_t8
-    out[19] = _t11
-    out[20] = _t13
-    out[21] = -_t14
-    out[22] = 1
-    out[23] = _t14
-    out[24] = _t13
-    return out
+    return hall_fields(x, p, check=check)[..., [0, 1, 2, 3, 4]]
 
 
 def phall_rhs(h, v, ):
