@@ -132,7 +132,7 @@ def cmd_plan(args) -> int:
         if args.method == "triangular":
             from gen.planners.triangular import plan_triangular
 
-            plan = plan_triangular(k, x0, xf, T=args.T)
+            plan = plan_triangular(k, x0, xf, T=args.T, variant=args.variant)
             data = plan.as_json()
             t, xs = plan.trajectory
             interval = plan.T
@@ -254,6 +254,9 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--method", choices=("triangular", "ls"), default="triangular",
                     help="triangular: seed 000's planner for a body of revolution on a plane (default); "
                          "ls: Lafferriere–Sussmann steering (needs lie: in the spec)")
+    pl.add_argument("--variant", choices=("auto", "1-A", "1-B", "steps"), default="auto",
+                    help="triangular plan: Remark 1-A (12 intervals, v_f != v_0), 1-B (14, v_f = v_0), "
+                         "steps (seed 000's steps 1-3, 22 intervals); auto picks 1-A or 1-B")
     pl.add_argument("-T", "--T", type=float, default=1.0, help="interval length / horizon (default 1)")
     pl.add_argument("--out", default="plan.json", metavar="FILE", help="plan file (default plan.json)")
     pl.add_argument("--plot", metavar="FILE.png", help="also plot every coordinate over time")

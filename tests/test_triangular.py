@@ -145,3 +145,20 @@ def test_flow_kernel_agrees_between_numpy_and_casadi(name):
         want = k.flow_w1(x, s)
         got = np.array(c.flow_w1(x, s, p), float).ravel()
         assert np.all(np.isfinite(want)) and np.allclose(got, want, rtol=1e-12, atol=1e-14)
+
+
+def test_steps_1_to_3_in_22_intervals_reach_goals_the_compact_plan_cannot():
+    """Remark 1-A ties μ4 to μ3; for this goal μ3 is too small for step 3 to reach (x_f, y_f),
+    so 1-A finds no root, while seed 000's steps 1–3 with a free μ4 (22 intervals) do — and
+    "auto" falls back to them."""
+    from gen.planners.triangular import PlanningError
+
+    k = kernels("harmonic_on_plane")
+    x0 = z_to_state([0.1, 0.5, 0.0, 0.0, 0.0])
+    xf = z_to_state([0.4, 0.2, 0.3, 0.4, -0.3])
+    small = dict(mu5_starts=(-1.0, 0.0, 1.0), mu7_starts=(-3.0, 0.0, 3.0), mu4_choices=(1.0, -1.0))
+    with pytest.raises(PlanningError, match="no admissible root"):
+        plan_triangular(k, x0, xf, variant="1-A", simulate=False, **small)
+    plan = plan_triangular(k, x0, xf, **small)
+    assert plan.variant == "steps" and len(plan.lambdas) == 22 and plan.final_error < 1e-8
+    assert plan.mu["mu4"] != plan.mu["mu3"]

@@ -100,11 +100,22 @@ class Flows:
 
 
 def sequence(variant: str, mu: dict) -> list:
-    """The interval inputs λ_0 … λ_{N−1} of Remark 1-A (12) or 1-B (14)."""
+    """The interval inputs λ_0 … λ_{N−1}: seed 000's steps 1–3 (22 intervals, with
+    μ4 = μ3 and μ6 = μ5 unless given), Remark 1-A (12) or Remark 1-B (14)."""
     m0, m1, m2, m3, m5, m7 = (mu[k] for k in ("mu0", "mu1", "mu2", "mu3", "mu5", "mu7"))
+    if variant == "steps":
+        m4, m6 = mu.get("mu4", m3), mu.get("mu6", m5)
+        return [m0, m1,                                   # step 1: u, v
+                0.0, m2, m3, -m2, -m3,                    # step 2: a commutator (first void)
+                0.0, m4, m5, -m4, -m5 + m6, m7, -m6, -m7,  # step 3: commutator of commutators
+                m5, m4, -m5, -m4 + m7, m6, -m7, -m6]
     if variant == "1-A":
         return [m0 + m3, m1 + m5, -m3 + m7, -m5, -m7, m5, m3, -m5, -m3 + m7, m5, -m7, -m5]
     return [m0, m2, m3, -m2 + m5, -m3 + m7, -m5, -m7, m5, m3, -m5, -m3 + m7, m5, -m7, -m5]
+
+
+def _z_of(k, x):
+    return np.asarray(x, float)[[k.STATE.index(name) for name in k.Z_STATE]]
 
 
 def _elevation_path_ok(v0, lambdas, T):
@@ -125,23 +136,46 @@ MU5_STARTS = tuple(np.linspace(-2.5, 2.5, 11))
 MU7_STARTS = (-40.0, -20.0, -10.0, -3.0, -1.0, 0.0, 1.0, 3.0, 10.0, 20.0, 40.0)
 
 
-def plan_triangular(k, x0, xf, T=1.0, p=None, mu5_starts=MU5_STARTS, mu7_starts=MU7_STARTS,
-                    mu2_choices=(0.5, -0.5, 1.0, -1.0), simulate=True) -> TriangularPlan:
+def plan_triangular(k, x0, xf, T=1.0, p=None, variant="auto", mu5_starts=MU5_STARTS,
+                    mu7_starts=MU7_STARTS, mu2_choices=(0.5, -0.5, 1.0, -1.0),
+                    mu4_choices=(1.0, -1.0, 3.0, -3.0), simulate=True) -> TriangularPlan:
     """Plan from ``x0`` to ``xf`` (both in the module's STATE order).
 
-    The (μ5, μ7) equations are solved by Levenberg–Marquardt from every start of
-    ``mu5_starts`` × ``mu7_starts`` (scaled by 1/T); 1-B also tries each μ2 of
-    ``mu2_choices`` (scaled by 1/T).
+    ``variant``: ``"auto"`` (1-A when v_f ≠ v_0, else 1-B), ``"1-A"``, ``"1-B"`` or
+    ``"steps"`` (seed 000's steps 1–3 in 22 intervals, μ2 = −μ1 when v_f ≠ v_0). The
+    (μ5, μ7) equations are solved by Levenberg–Marquardt from every start of
+    ``mu5_starts`` × ``mu7_starts`` (scaled by 1/T); where μ2 is free (1-B, or steps with
+    v_f = v_0) each of ``mu2_choices`` (scaled by 1/T) is tried. The compact variants tie
+    step 3's amplitude μ4 to step 2's μ3, which can leave (x_f, y_f) out of reach when μ3 is
+    small; ``steps`` then also tries μ4 from ``mu4_choices`` (scaled by 1/T), and ``auto``
+    falls back to it when the compact variant finds no root.
     """
+    if variant == "auto":
+        moves = abs(_z_of(k, xf)[1] - _z_of(k, x0)[1]) > 1e-12
+        try:
+            return plan_triangular(k, x0, xf, T, p, "1-A" if moves else "1-B", mu5_starts, mu7_starts,
+                                   mu2_choices, mu4_choices, simulate)
+        except PlanningError as compact_failure:
+            try:
+                return plan_triangular(k, x0, xf, T, p, "steps", mu5_starts, mu7_starts,
+                                       mu2_choices, mu4_choices, simulate)
+            except PlanningError as err:
+                raise PlanningError(f"{compact_failure}; and with steps 1–3: {err}") from None
     began = time.perf_counter()
     flows = Flows(k, p)
     x0, xf = np.asarray(x0, float), np.asarray(xf, float)
     k.check_domain(x0, p, "plan start")
     k.check_domain(xf, p, "plan goal")
     z0, zf = flows.z(x0), flows.z(xf)
-    variant = "1-A" if abs(zf[1] - z0[1]) > 1e-12 else "1-B"
+    moves_v = abs(zf[1] - z0[1]) > 1e-12
+    if variant not in ("1-A", "1-B", "steps"):
+        raise PlanningError(f"unknown variant {variant!r}; expected auto, 1-A, 1-B or steps")
+    if variant == "1-A" and not moves_v:
+        raise PlanningError("Remark 1-A needs v_f ≠ v_0 (its ψ commutator runs between v_0 and v_f); use 1-B")
+    if variant == "1-B" and moves_v:
+        raise PlanningError("Remark 1-B is for v_f = v_0; use 1-A or steps")
     mu0 = (zf[0] - z0[0]) / T
-    mu1 = (zf[1] - z0[1]) / T if variant == "1-A" else 0.0
+    mu1 = (zf[1] - z0[1]) / T
     iv = flows.index[1]
 
     def sigma_at(v):
@@ -150,15 +184,20 @@ def plan_triangular(k, x0, xf, T=1.0, p=None, mu5_starts=MU5_STARTS, mu7_starts=
         return flows.sigma(probe)
 
     psi2 = z0[2] + sigma_at(z0[1]) * mu0 * T  # after step 1's u-move at v_0
-    choices = [-mu1] if variant == "1-A" else [c / T for c in mu2_choices]
+    choices = [-mu1] if moves_v else [c / T for c in mu2_choices]
     starts = [(a / T, b / T) for a in mu5_starts for b in mu7_starts]
     roots = []
-    for mu2 in choices:
+    options = [(mu2, None) for mu2 in choices]
+    if variant == "steps":
+        options += [(mu2, c / T) for mu2 in choices for c in mu4_choices]
+    for mu2, mu4 in options:
         # Step 2's commutator runs at v_f and v_f + μ2 T (1-A: v_f and v_0).
         gap = sigma_at(zf[1] + mu2 * T) - sigma_at(zf[1])
         if abs(gap) < 1e-9:
             continue
         base = {"mu0": mu0, "mu1": mu1, "mu2": mu2, "mu3": (zf[2] - psi2) / (T * gap)}
+        if mu4 is not None:
+            base["mu4"] = mu4
 
         def residual(m, base=base):
             z = flows.z(flows.run(x0.copy(), sequence(variant, {**base, "mu5": m[0], "mu7": m[1]}), T))
@@ -173,8 +212,9 @@ def plan_triangular(k, x0, xf, T=1.0, p=None, mu5_starts=MU5_STARTS, mu7_starts=
             lam = sequence(variant, mu)
             if not _elevation_path_ok(z0[1], lam, T):
                 continue
-            if any(np.allclose([mu["mu2"], mu["mu5"], mu["mu7"]], [r["mu2"], r["mu5"], r["mu7"]],
-                               atol=1e-7) for r, _ in roots):
+            if any(np.allclose([mu["mu2"], mu.get("mu4", mu["mu3"]), mu["mu5"], mu["mu7"]],
+                               [r["mu2"], r.get("mu4", r["mu3"]), r["mu5"], r["mu7"]], atol=1e-7)
+                   for r, _ in roots):
                 continue
             roots.append((mu, lam))
     if not roots:
@@ -182,7 +222,8 @@ def plan_triangular(k, x0, xf, T=1.0, p=None, mu5_starts=MU5_STARTS, mu7_starts=
                             f"(variant {variant})")
     mu, lam = min(roots, key=lambda item: float(np.sum(np.abs(item[1]))))
     full = dict(mu)
-    full.update({"mu4": mu["mu3"], "mu6": mu["mu5"]})
+    full.setdefault("mu4", mu["mu3"])
+    full["mu6"] = mu["mu5"]
     plan = TriangularPlan("triangular", variant, T, [float(v) for v in lam],
                           dict(sorted(full.items(), key=lambda kv: int(kv[0][2:]))), len(roots))
     plan.planning_time = time.perf_counter() - began
