@@ -2,7 +2,7 @@
 
 Everything here works on sympy matrices and never calls a global ``simplify``: the
 Christoffel symbols are formed from ``∂M/∂q`` directly, and only small entries
-(``count_ops <= SMALL_OPS``) are passed through ``trigsimp``.
+(``count_ops <= SMALL_OPS``) are simplified, by :func:`small_trigsimp`.
 
 Conventions (both arms): joint coordinates ``q = (q1, …, qn)``, velocities
 ``qd = (qd1, …, qdn)``; the equations of motion are
@@ -19,21 +19,45 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import sympy
+from sympy.simplify.fu import TR10i
 
 from ..spec.expressions import symbol
 
-SMALL_OPS = 60  # entries up to this many operations are trigsimp'ed; larger ones are left as they are
+SMALL_OPS = 60  # entries up to this many operations are simplified; larger ones are left as they are
+TRIGSIMP_OPS = 20  # ... and those still this small after the cheap rules go through trigsimp
+
+
+def _pythagoras(power):
+    """``sin(a)**k`` → ``sin(a)**(k mod 2) (1 − cos(a)²)**(k div 2)``: one canonical form, so
+    ``sin² + cos²`` cancels on expansion."""
+    arg, k = power.base.args[0], int(power.exp)
+    return sympy.sin(arg) ** (k % 2) * (1 - sympy.cos(arg) ** 2) ** (k // 2)
 
 
 def small_trigsimp(expr: sympy.Expr, max_ops: int = SMALL_OPS) -> sympy.Expr:
-    """``trigsimp(expr)`` when ``expr`` is small (and the result no larger), else ``expr``."""
+    """A cheap, deterministic trigonometric simplification of small expressions.
+
+    When ``expand(expr)`` has at most ``max_ops`` operations (``max_ops <= 0``: never):
+    rewrite even powers of sines by Pythagoras, expand, contract angle sums with
+    ``fu.TR10i`` (``cos a cos b − sin a sin b → cos(a + b)``), and pass results of at most
+    ``TRIGSIMP_OPS`` operations through ``trigsimp``. The smallest form found is returned;
+    larger expressions come back unchanged.
+    """
     if max_ops <= 0:
         return expr
-    expr = sympy.expand(expr) if sympy.count_ops(expr) <= max_ops else expr
-    if sympy.count_ops(expr) > max_ops:
+    expanded = sympy.expand(expr)
+    if sympy.count_ops(expanded) > max_ops:
         return expr
-    simpler = sympy.trigsimp(expr)
-    return simpler if sympy.count_ops(simpler) <= sympy.count_ops(expr) else expr
+    best = expanded
+    if best.has(sympy.sin, sympy.cos):
+        best = sympy.expand(best.replace(
+            lambda e: e.is_Pow and isinstance(e.base, sympy.sin) and e.exp.is_Integer and e.exp >= 2,
+            _pythagoras))
+        best = TR10i(best)
+        if sympy.count_ops(best) <= TRIGSIMP_OPS:
+            simpler = sympy.trigsimp(best)
+            best = simpler if sympy.count_ops(simpler) <= sympy.count_ops(best) else best
+    return best if sympy.count_ops(best) <= sympy.count_ops(expanded) else expanded
 
 
 def simplify_entries(matrix: sympy.Matrix, max_ops: int = SMALL_OPS) -> sympy.Matrix:

@@ -38,7 +38,8 @@ from .lagrange import (SMALL_OPS, ArmDynamics, Parameters, assemble, friction_ve
 @dataclass(frozen=True)
 class SpatialLink:
     """Mass properties of one link: ``inertia`` (Ixx, Iyy, Izz) or (Ixx, Iyy, Izz, Ixy, Ixz, Iyz)
-    about the COM in the axes of the link's COM frame; joint friction ``viscous``/``coulomb``."""
+    about the COM in the axes of the link's COM frame — the entries of the inertia tensor
+    (so ``Ixy`` is the tensor's (x, y) entry, −∫xy dm); joint friction ``viscous``/``coulomb``."""
 
     mass: object = 1.0
     inertia: tuple = (0.01, 0.01, 0.01)
@@ -82,8 +83,7 @@ def twist_exp(xi, theta) -> sympy.Matrix:
 
 
 def _simplify(g: sympy.Matrix, max_ops: int) -> sympy.Matrix:
-    return g.applyfunc(lambda e: small_trigsimp(sympy.expand(e), max_ops)
-                       if sympy.count_ops(e) <= 4 * max_ops else e)
+    return g.applyfunc(lambda e: small_trigsimp(e, max_ops))
 
 
 def _ad_inverse(g: sympy.Matrix, xi) -> sympy.Matrix:
@@ -142,7 +142,7 @@ def _build(name, twists, com_frames, tool, links, P: Parameters, *, up, gravity,
         Mi = sympy.diag(masses[i] * sympy.eye(3), inertias[i])
         M += J.T * Mi * J
         V += masses[i] * g * (up.T * h[:3, 3])[0, 0]  # h = g_sl_i(q) after the loop
-    M = M.applyfunc(lambda e: small_trigsimp(sympy.expand(e), trig_ops))
+    M = M.applyfunc(lambda e: small_trigsimp(e, trig_ops))
     for a in range(n):
         for c in range(a):
             M[a, c] = M[c, a]  # J_iᵀ 𝓜_i J_i is symmetric; keep one printed form
@@ -161,8 +161,8 @@ def _build(name, twists, com_frames, tool, links, P: Parameters, *, up, gravity,
     jac = sympy.zeros(6, n)
     for j, (v_s, w_s) in enumerate(spatial_cols):
         # ṗ = v_s + ω_s × p for the spatial velocity twist (v_s, ω_s) of the tool.
-        jac[:3, j] = (v_s + w_s.cross(p_tool)).applyfunc(lambda e: small_trigsimp(sympy.expand(e), trig_ops))
-        jac[3:, j] = w_s.applyfunc(lambda e: small_trigsimp(sympy.expand(e), trig_ops))
+        jac[:3, j] = (v_s + w_s.cross(p_tool)).applyfunc(lambda e: small_trigsimp(e, trig_ops))
+        jac[3:, j] = w_s.applyfunc(lambda e: small_trigsimp(e, trig_ops))
     friction = friction_vector(qd, b, fc if coulomb else None, eps)
     return assemble(
         name, n, q, qd, q_d, qd_d, qdd_d, P, M, V, friction,
@@ -180,7 +180,7 @@ def poe_arm(twists, com_frames, links, tool=None, *, up=(0, 0, 1), gravity=9.81,
     ``twists``: n 6-vectors ξ_i = (v, ω) in the base frame at q = 0 (ω unit or 0);
     ``com_frames``: n 4×4 rest poses g_sl_i(0) of the link COM frames; ``links``: n
     :class:`SpatialLink`; ``tool``: g_st(0) (default: the last COM frame). Gravity is
-    ``−g·up``. Returns :class:`ArmDynamics` (see the module docstring for shapes).
+    ``−g·up`` (``up`` a unit vector). Returns :class:`ArmDynamics` (see the module docstring for shapes).
     """
     twists = [[_exact(e) for e in xi] for xi in twists]
     for i, xi in enumerate(twists, start=1):
