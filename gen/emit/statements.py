@@ -60,31 +60,31 @@ def hoist_constants(expr: sympy.Expr, pool: ConstantPool) -> sympy.Expr:
     return expr.func(*[hoist_constants(a, pool) for a in expr.args])
 
 
-def _independent_groups(definitions):
-    """Split ordered definitions into runs whose values use no name defined in the same run,
-    so each run can share one CSE and still be evaluated before what depends on it."""
-    groups, current, defined = [], [], set()
-    for name, value in definitions:
-        if sympy.sympify(value).free_symbols & defined:
-            groups.append(current)
-            current, defined = [], set()
-        current.append((name, value))
-        defined.add(name)
-    if current:
-        groups.append(current)
-    return groups
+def _dependency_order(statements):
+    """Stable topological order: each statement after the statements whose names it uses."""
+    pending = list(statements)
+    defined = {name for name, _ in statements}
+    done: set = set()
+    ordered = []
+    while pending:
+        for i, (name, expr) in enumerate(pending):
+            if not (expr.free_symbols & defined) - done:
+                ordered.append(pending.pop(i))
+                done.add(name)
+                break
+        else:  # pragma: no cover - definitions form a DAG, so this cannot happen
+            raise ValueError("cyclic kernel definitions: " + ", ".join(str(n) for n, _ in pending))
+    return ordered
 
 
 def kernel_body(kernel: Kernel, pool: ConstantPool) -> KernelBody:
-    """CSE the definitions, then the outputs (which may use the definitions' names)."""
+    """One CSE over the definitions and the outputs together; the temporaries and the named
+    definitions are then ordered so that each comes after what it uses."""
     temps = sympy.numbered_symbols("_t", real=True)
-    statements = []
-    for group in _independent_groups(kernel.definitions):
-        names = [name for name, _ in group]
-        values = [hoist_constants(sympy.sympify(v), pool) for _, v in group]
-        replacements, reduced = sympy.cse(values, symbols=temps, order="canonical")
-        statements += list(replacements) + list(zip(names, reduced))
+    names = [name for name, _ in kernel.definitions]
+    values = [hoist_constants(sympy.sympify(v), pool) for _, v in kernel.definitions]
     entries = [hoist_constants(sympy.sympify(e), pool) for e in kernel.entries()]
-    replacements, reduced = sympy.cse(entries, symbols=temps, order="canonical")
-    statements += replacements
+    replacements, reduced = sympy.cse(values + entries, symbols=temps, order="canonical")
+    statements = _dependency_order(list(replacements) + list(zip(names, reduced[:len(values)])))
+    reduced = reduced[len(values):]
     return KernelBody(kernel, tuple(statements), tuple(reduced))
