@@ -1,0 +1,378 @@
+"""SKIP, the semi-stochastic kinodynamic planner (THEORY §11; seed 004 Algorithms 1–3), over
+generated constraint kernels (numpy only, no sympy).
+
+    from gen.runtime import load_kernels
+    from gen.planners.skip import skip
+    k = load_kernels("generated/regrasp3")                  # psi, dpsi_dlam, goal_time, …
+    result = skip(k, lower, upper, p_max=0.99, p_feasible=0.01, seed=0)
+    result.sigma, result.cost, result.n_feasible, result.message
+
+Works with any module whose numpy kernels ``psi(lam, sigma, p)`` and
+``dpsi_dlam(lam, sigma, p)`` return ``(..., n_constraints)`` (feasible where every entry is
+``≤ 0``) and broadcast ``lam`` (..., 1) against ``sigma`` (..., k).
+
+**Algorithm 1** (:func:`feasibility_search`): ``N = ceil(log(1 − P_max)/log(1 − p_f))``
+samples (:func:`sample_count`), where ``p_f`` is the caller's *stated lower bound* on the
+fraction of the box Σ that is feasible: if at least that fraction is feasible, one of N
+uniform samples lands in it with probability ``≥ P_max``. Samples are drawn uniformly in the
+box with ``numpy.random.default_rng(seed)``.
+
+**Algorithm 2** (:func:`adaptive_check`): from ``λ = 0``, ``Ψ_λ = max_i Ψ_i(λ, σ)``; reject
+when ``Ψ_λ > −ε_p`` (or Ψ is not finite); otherwise step ``Δλ = −Ψ_λ/S_max`` (the last step
+is clamped to land on ``λ = 1``, which is checked too). If ``S_max`` bounds ``|∂Ψ_i/∂λ|`` on
+[0, 1], no Ψ_i can reach 0 inside a step, so an accepted σ is feasible for all λ — and
+keeps the margin ε_p at every checked λ. ``S_max`` (:func:`slope_bound`, per sample as in
+the seed's line 3) is ``slope_safety × max |∂Ψ_i/∂λ|`` over a uniform grid of
+``slope_grid`` λ values from the emitted derivative kernel; the default factor 1.5 on a
+257-point grid is a heuristic (the grid maximum misses the true one by
+``≤ h²/8 · max|Ψ''|``); the tests confirm every accepted σ on 10⁴ uniform λ per phase. All
+samples are stepped together: one kernel call per step for the whole batch. A sample still
+unfinished after ``max_steps`` steps is rejected (counted in ``gave_up``).
+
+**Algorithm 3** (:func:`local_optimization`): the feasible sample of least cost H, then
+projected gradient descent in the box's normalised coordinates ``u = (σ − lower)/(upper −
+lower)`` (so every axis is on the same scale), ``u ← clip(u − γ ∇_u H, 0, 1)``, with an
+adaptive check of each new point; stop when the projected-gradient norm
+``‖u − clip(u − ∇_u H, 0, 1)‖ < ε_g`` (``‖∇H‖`` away from the box's faces), when the check
+fails (the seed returns the last feasible point; with ``backtrack > 0`` the step is first
+halved up to that many times), or after ``max_iterations``. ∇H is a central finite
+difference (one batched cost call per iteration). Costs: ``"time"`` (``goal_time`` kernel),
+``"effort"`` (Simpson integral of the ``effort_density`` kernel over λ) or a callable
+``H(sigma (B, k)) → (B,)``.
+
+An empty feasible set is a result, not an exception: ``success=False`` and the message
+``"no feasible point among N samples"``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+__all__ = ["SkipOptions", "SkipResult", "CheckResult", "sample_count", "sample_box", "slope_bound",
+           "adaptive_check", "feasibility_search", "local_optimization", "skip", "dense_max",
+           "time_cost", "effort_cost"]
+
+CHUNK = 256  # samples per dense (grid) evaluation: bounds the (chunk, grid, n_constraints) temporaries
+
+
+@dataclass(frozen=True)
+class SkipOptions:
+    """Tunables of :func:`skip` (defaults in brackets).
+
+    ``p_max`` [0.99] requested success probability; ``p_feasible`` [0.01] stated lower bound
+    on the feasible fraction of Σ; ``n_samples`` [None] overrides N; ``eps_p`` [1e-3]
+    constraint margin; ``slope_grid`` [257], ``slope_safety`` [1.5] for S_max;
+    ``max_steps`` [20000] adaptive steps per sample; ``eps_g`` [1e-3] gradient tolerance (in
+    normalised coordinates); ``step`` [0.05] γ; ``backtrack`` [4] step halvings before the
+    descent stops at a constraint (0: the seed's rule); ``max_iterations`` [200];
+    ``fd_step`` [1e-6] finite-difference step in normalised coordinates.
+    """
+
+    p_max: float = 0.99
+    p_feasible: float = 0.01
+    n_samples: int | None = None
+    eps_p: float = 1e-3
+    slope_grid: int = 257
+    slope_safety: float = 1.5
+    max_steps: int = 20000
+    eps_g: float = 1e-3
+    step: float = 0.05
+    backtrack: int = 4
+    max_iterations: int = 200
+    fd_step: float = 1e-6
+
+
+@dataclass
+class CheckResult:
+    """Result of :func:`adaptive_check` on a batch of B samples.
+
+    ``feasible`` (B,) bool; ``steps`` (B,) λ steps taken; ``s_max`` (B,) the slope bounds;
+    ``evaluations`` Ψ evaluations (points); ``gave_up`` samples rejected for exceeding
+    ``max_steps``; ``seconds`` wall time (slope bound included).
+    """
+
+    feasible: np.ndarray
+    steps: np.ndarray
+    s_max: np.ndarray
+    evaluations: int
+    gave_up: int
+    seconds: float
+
+
+@dataclass
+class SkipResult:
+    """Result of :func:`skip`.
+
+    ``success``: a feasible σ was found; ``message`` says what happened. ``sigma``: σ* (k,)
+    (None without success) and ``cost`` H(σ*); ``start``/``start_cost``: the best feasible
+    sample before the descent. ``n_samples`` N; ``n_feasible`` M; ``feasible`` (M, k) and
+    ``feasible_costs`` (M,); ``iterations`` descent steps accepted, ``stop`` why the descent
+    ended (``"gradient"``, ``"constraint"``, ``"max_iterations"``); ``history`` (iterations + 1,
+    k) the descent's points; ``stats``: timings (s), checks per second, Ψ evaluations, steps.
+    """
+
+    success: bool
+    message: str
+    sigma: np.ndarray | None
+    cost: float | None
+    start: np.ndarray | None
+    start_cost: float | None
+    n_samples: int
+    n_feasible: int
+    feasible: np.ndarray
+    feasible_costs: np.ndarray
+    iterations: int = 0
+    stop: str = ""
+    history: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    stats: dict = field(default_factory=dict)
+    seed: int | None = None
+
+
+# ------------------------------------------------------------------ Algorithm 1
+
+def sample_count(p_max: float, p_feasible: float) -> int:
+    """``N = ceil(log(1 − P_max)/log(1 − p_f))``: enough uniform samples to hit a feasible
+    region of volume fraction ≥ p_f with probability ≥ P_max."""
+    if not 0.0 < p_max < 1.0:
+        raise ValueError(f"p_max must lie in (0, 1); got {p_max}")
+    if not 0.0 < p_feasible < 1.0:
+        raise ValueError(f"p_feasible must lie in (0, 1); got {p_feasible}")
+    return max(1, math.ceil(math.log(1.0 - p_max) / math.log(1.0 - p_feasible) - 1e-12))
+
+
+def _box(lower, upper):
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    if lower.shape != upper.shape or lower.ndim != 1:
+        raise ValueError(f"lower and upper must be vectors of one length; got {lower.shape}, {upper.shape}")
+    if np.any(~(upper >= lower)):
+        bad = int(np.argwhere(~(upper >= lower))[0][0])
+        raise ValueError(f"box axis {bad}: upper {upper[bad]} < lower {lower[bad]}")
+    return lower, upper
+
+
+def sample_box(lower, upper, n: int, rng: np.random.Generator) -> np.ndarray:
+    """(n, k) points uniform in the box ``[lower, upper]``."""
+    lower, upper = _box(lower, upper)
+    return lower + (upper - lower) * rng.random((n, lower.size))
+
+
+# ------------------------------------------------------------------ Algorithm 2
+
+def slope_bound(kernels, sigma, p=None, grid: int = 257, safety: float = 1.5) -> np.ndarray:
+    """Per-sample ``S_max = safety × max_{λ grid, i} |∂Ψ_i/∂λ|`` (B,) from ``kernels.dpsi_dlam``;
+    ``inf`` where the derivative is not finite."""
+    sigma = np.atleast_2d(np.asarray(sigma, float))
+    lam = np.linspace(0.0, 1.0, grid)[None, :, None]
+    out = np.empty(len(sigma))
+    for start in range(0, len(sigma), CHUNK):
+        block = sigma[start:start + CHUNK]
+        d = np.abs(kernels.dpsi_dlam(lam, block[:, None, :], p))
+        with np.errstate(invalid="ignore"):
+            m = d.max(axis=(1, 2))
+        m[~np.all(np.isfinite(d), axis=(1, 2))] = np.inf
+        out[start:start + CHUNK] = m
+    return safety * out
+
+
+def adaptive_check(kernels, sigma, p=None, eps_p: float = 1e-3, *, s_max=None, grid: int = 257,
+                   safety: float = 1.5, max_steps: int = 20000) -> CheckResult:
+    """Algorithm 2 on a batch (B, k) (or one σ (k,)); see the module docstring."""
+    t0 = time.perf_counter()
+    sigma = np.atleast_2d(np.asarray(sigma, float))
+    B = len(sigma)
+    if s_max is None:
+        s_max = slope_bound(kernels, sigma, p, grid, safety)
+    s_max = np.maximum(np.asarray(s_max, float), 1e-12)
+    lam = np.zeros(B)
+    steps = np.zeros(B, dtype=np.int64)
+    feasible = np.zeros(B, dtype=bool)
+    active = np.isfinite(s_max)
+    evaluations = gave_up = 0
+    while np.any(active):
+        idx = np.flatnonzero(active)
+        values = kernels.psi(lam[idx, None], sigma[idx], p)
+        evaluations += len(idx)
+        with np.errstate(invalid="ignore"):
+            psi_l = values.max(axis=-1)
+        ok = np.isfinite(psi_l) & np.all(np.isfinite(values), axis=-1) & (psi_l <= -eps_p)
+        active[idx[~ok]] = False
+        good = idx[ok]
+        done = lam[good] >= 1.0
+        feasible[good[done]] = True
+        active[good[done]] = False
+        go = good[~done]
+        lam[go] = np.minimum(lam[go] - psi_l[ok][~done] / s_max[go], 1.0)
+        steps[go] += 1
+        over = go[steps[go] > max_steps]
+        gave_up += len(over)
+        active[over] = False
+    return CheckResult(feasible, steps, s_max, evaluations, gave_up, time.perf_counter() - t0)
+
+
+def feasibility_search(kernels, lower, upper, p=None, *, n_samples=None, p_max=0.99, p_feasible=0.01,
+                       eps_p=1e-3, seed=0, grid=257, safety=1.5, max_steps=20000):
+    """Algorithm 1: ``(samples (N, k), CheckResult)``; ``samples[check.feasible]`` is Ω_f."""
+    lower, upper = _box(lower, upper)
+    n = int(n_samples) if n_samples is not None else sample_count(p_max, p_feasible)
+    rng = np.random.default_rng(seed)
+    samples = sample_box(lower, upper, n, rng)
+    check = adaptive_check(kernels, samples, p, eps_p, grid=grid, safety=safety, max_steps=max_steps)
+    return samples, check
+
+
+# ------------------------------------------------------------------ costs
+
+def time_cost(kernels, p=None) -> Callable:
+    """``H(σ) = t_g`` from the ``goal_time`` kernel."""
+    return lambda sigma: kernels.goal_time(sigma, p)[..., 0]
+
+
+def effort_cost(kernels, p=None, points: int = 65) -> Callable:
+    """``H(σ) = ∫_0^1 effort_density(λ, σ) dλ`` by Simpson's rule on ``points`` (odd) λ values."""
+    if points < 3 or points % 2 == 0:
+        raise ValueError("points must be odd and at least 3")
+    lam = np.linspace(0.0, 1.0, points)
+    w = np.ones(points)
+    w[1:-1:2], w[2:-1:2] = 4.0, 2.0
+    w /= 3.0 * (points - 1)
+
+    def H(sigma):
+        sigma = np.atleast_2d(sigma)
+        out = np.empty(len(sigma))
+        for start in range(0, len(sigma), CHUNK):
+            dens = kernels.effort_density(lam[None, :, None], sigma[start:start + CHUNK, None, :], p)[..., 0]
+            out[start:start + CHUNK] = dens @ w
+        return out
+    return H
+
+
+def _cost_function(cost, kernels, p):
+    if callable(cost):
+        return cost
+    if cost == "time":
+        return time_cost(kernels, p)
+    if cost == "effort":
+        return effort_cost(kernels, p)
+    raise ValueError(f"cost must be 'time', 'effort' or a callable H(sigma) -> (B,); got {cost!r}")
+
+
+# ------------------------------------------------------------------ Algorithm 3
+
+def local_optimization(kernels, start, cost: Callable, lower, upper, p=None, *, eps_g=1e-3, step=0.05,
+                       backtrack=4, max_iterations=200, fd_step=1e-6, eps_p=1e-3, grid=257, safety=1.5,
+                       max_steps=20000):
+    """Projected gradient descent of ``cost`` from the feasible ``start`` (Algorithm 3, lines 2–12).
+
+    Returns ``(sigma*, H(sigma*), iterations, stop, history, checks)``.
+    """
+    lower, upper = _box(lower, upper)
+    width = np.where(upper > lower, upper - lower, 1.0)
+    fixed = upper <= lower
+    u = (np.asarray(start, float) - lower) / width
+    k = u.size
+    eye = np.eye(k) * fd_step
+
+    def sig(uu):
+        return lower + np.clip(uu, 0.0, 1.0) * width
+
+    def grad(uu):
+        # central differences, one-sided at a face so every point stays in the box
+        plus = np.clip(uu + eye, 0.0, 1.0)
+        minus = np.clip(uu - eye, 0.0, 1.0)
+        values = cost(np.vstack([sig(plus), sig(minus)]))
+        span = (plus - minus).diagonal()
+        g = (values[:k] - values[k:]) / np.where(span > 0, span, 1.0)
+        g[fixed] = 0.0
+        return g
+
+    history = [sig(u)]
+    h = float(cost(sig(u)[None])[0])
+    checks = 0
+    stop = "max_iterations"
+    iterations = 0
+    for _ in range(max_iterations):
+        g = grad(u)
+        projected = u - np.clip(u - g, 0.0, 1.0)
+        if np.linalg.norm(projected) < eps_g:
+            stop = "gradient"
+            break
+        gamma = step
+        accepted = False
+        for _attempt in range(backtrack + 1):
+            trial = np.clip(u - gamma * g, 0.0, 1.0)
+            check = adaptive_check(kernels, sig(trial), p, eps_p, grid=grid, safety=safety, max_steps=max_steps)
+            checks += 1
+            if check.feasible[0]:
+                accepted = True
+                break
+            gamma /= 2.0
+        if not accepted:
+            stop = "constraint"
+            break
+        u = trial
+        h = float(cost(sig(u)[None])[0])
+        history.append(sig(u))
+        iterations += 1
+    return sig(u), h, iterations, stop, np.array(history), checks
+
+
+# ------------------------------------------------------------------ SKIP
+
+def skip(kernels, lower, upper, p=None, *, cost="time", seed: int = 0, options: SkipOptions | None = None,
+         **overrides) -> SkipResult:
+    """SKIP over the box ``[lower, upper]``: Algorithms 1, 2, 3 (module docstring).
+
+    ``kernels``: a loaded numpy module with ``psi`` and ``dpsi_dlam`` (and ``goal_time`` /
+    ``effort_density`` for the named costs); ``p``: the parameter vector (None: defaults);
+    ``cost``: ``"time"``, ``"effort"`` or ``H(sigma (B, k)) → (B,)``; ``seed``: the sampler's
+    seed (the result is a function of it); ``options``/keyword ``overrides``: :class:`SkipOptions`.
+    """
+    opts = options or SkipOptions()
+    if overrides:
+        opts = SkipOptions(**{**opts.__dict__, **overrides})
+    lower, upper = _box(lower, upper)
+    H = _cost_function(cost, kernels, p)
+    t0 = time.perf_counter()
+    samples, check = feasibility_search(kernels, lower, upper, p, n_samples=opts.n_samples, p_max=opts.p_max,
+                                        p_feasible=opts.p_feasible, eps_p=opts.eps_p, seed=seed,
+                                        grid=opts.slope_grid, safety=opts.slope_safety, max_steps=opts.max_steps)
+    t_search = time.perf_counter() - t0
+    n = len(samples)
+    feasible = samples[check.feasible]
+    stats = {"search_seconds": t_search, "checks_per_second": n / t_search if t_search > 0 else float("inf"),
+             "psi_evaluations": check.evaluations, "mean_steps": float(check.steps.mean()) if n else 0.0,
+             "max_steps": int(check.steps.max()) if n else 0, "gave_up": check.gave_up,
+             "feasible_fraction": len(feasible) / n if n else 0.0}
+    if len(feasible) == 0:
+        return SkipResult(False, f"no feasible point among {n} samples", None, None, None, None, n, 0,
+                          feasible, np.zeros(0), stats=stats, seed=seed)
+    costs = H(feasible)
+    best = int(np.argmin(costs))
+    t1 = time.perf_counter()
+    sigma, h, iterations, stop, history, checks = local_optimization(
+        kernels, feasible[best], H, lower, upper, p, eps_g=opts.eps_g, step=opts.step, backtrack=opts.backtrack,
+        max_iterations=opts.max_iterations, fd_step=opts.fd_step, eps_p=opts.eps_p, grid=opts.slope_grid,
+        safety=opts.slope_safety, max_steps=opts.max_steps)
+    stats.update(optimize_seconds=time.perf_counter() - t1, optimize_checks=checks,
+                 total_seconds=time.perf_counter() - t0)
+    message = (f"{len(feasible)} of {n} samples feasible; descent from H = {costs[best]:.6g} to {h:.6g} "
+               f"in {iterations} steps, stopped by {stop}")
+    return SkipResult(True, message, sigma, h, feasible[best].copy(), float(costs[best]), n, len(feasible),
+                      feasible, costs, iterations, stop, history, stats, seed)
+
+
+def dense_max(kernels, sigma, p=None, points: int = 10_000) -> np.ndarray:
+    """``max_{λ, i} Ψ_i`` over ``points`` uniform λ in [0, 1], per sample (B,) — a check
+    independent of the adaptive stepping (NaN counts as +inf)."""
+    sigma = np.atleast_2d(np.asarray(sigma, float))
+    lam = np.linspace(0.0, 1.0, points)[:, None]
+    out = np.empty(len(sigma))
+    for i, s in enumerate(sigma):
+        values = kernels.psi(lam, s, p)
+        out[i] = np.inf if not np.all(np.isfinite(values)) else values.max()
+    return out
