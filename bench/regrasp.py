@@ -1,0 +1,184 @@
+"""Regrasp feasibility checks per second: `python bench/regrasp.py [--quick]`.
+
+The regrasp3 module of tests/test_regrasp.py (planar 3-R arm, default RegraspTask) is built,
+rendered (numpy + casadi) into a temporary folder and loaded. N samples σ are drawn
+uniformly in the test's box Σ; a *check* is one σ evaluated on T uniform λ points in [0, 1]
+(all 43 constraints, both phases) and decided by ``max Ψ ≤ 0`` (NaN = infeasible).
+
+- (a) numpy batched: the generated ``psi`` kernel with σ (B, 1, k) against λ (1, T, 1), in
+  blocks of ``--block`` samples (bounds the (B, T, 43) temporaries, as skip.CHUNK does);
+- (b) CasADi baseline: a Python loop over the samples, one call per sample of
+  ``psi.map(T)`` (serial map: all T points in one call; σ and p broadcast), plus the
+  DM → numpy conversion and the max; (b') the same point by point (T calls per sample, on
+  the first 20 samples only) is printed for reference, not used in the ratio;
+- (c) SKIP's ``adaptive_check`` (Algorithm 2, eps_p = 1e-3) on the same samples: total
+  (with the slope bound S_max from ``dpsi_dlam`` on its 257-point grid) and stepping only
+  (S_max precomputed).
+
+(a) and (b) are checked to agree (max |diff| < 1e-9 on all N × T × 43 values, NaN in the
+same places) before anything is timed. Times are best of k.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
+
+import casadi as ca  # noqa: E402
+
+from gen.dynamics import Link, planar_arm  # noqa: E402
+from gen.emit import render_module, write_tree_atomic  # noqa: E402
+from gen.planners.skip import adaptive_check, slope_bound  # noqa: E402
+from gen.regrasp import RegraspTask, regrasp_module, regrasp_motion  # noqa: E402
+from gen.runtime import load_kernels  # noqa: E402
+
+# the arm, task and box Σ of tests/test_regrasp.py
+LINKS = [Link(0.40, 2.0, 0.20, 0.030, 0.05), Link(0.35, 1.5, 0.17, 0.020, 0.05),
+         Link(0.15, 0.5, 0.07, 0.002, 0.02)]
+LOWER = np.array([-1.5, 0.3, -1.5, 0.3, -2.0] + [-3.0] * 6 + [0.4, 0.25])
+UPPER = np.array([0.5, 2.2, 0.5, 2.2, 2.0] + [3.0] * 6 + [1.0, 0.6])
+EPS_P = 1e-3
+
+
+def best_of(fn, repeats):
+    best, result = float("inf"), None
+    for _ in range(repeats):
+        began = time.perf_counter()
+        result = fn()
+        best = min(best, time.perf_counter() - began)
+    return best, result
+
+
+def build(root: Path):
+    began = time.perf_counter()
+    module = regrasp_module("regrasp3", regrasp_motion(planar_arm(LINKS), RegraspTask()))
+    files = {"numpy_kernels.py": render_module(module, "numpy"),
+             "casadi_kernels.py": render_module(module, "casadi")}
+    write_tree_atomic(root / "regrasp3", files)
+    k, kc = load_kernels(root / "regrasp3"), load_kernels(root / "regrasp3", "casadi")
+    return k, kc, time.perf_counter() - began
+
+
+def numpy_values(k, sigma, lam, p, block):
+    """Ψ (N, T, n_c) from the batched kernel."""
+    out = np.empty((len(sigma), lam.size, len(k.CONSTRAINTS)))
+    for s in range(0, len(sigma), block):
+        out[s:s + block] = k.psi(lam[None, :, None], sigma[s:s + block, None, :], p)
+    return out
+
+
+def numpy_checks(k, sigma, lam, p, block):
+    """(N,) bool: max over T points and constraints ≤ 0, NaN infeasible."""
+    ok = np.empty(len(sigma), dtype=bool)
+    for s in range(0, len(sigma), block):
+        v = k.psi(lam[None, :, None], sigma[s:s + block, None, :], p)
+        with np.errstate(invalid="ignore"):
+            ok[s:s + block] = np.all(v <= 0.0, axis=(1, 2))  # NaN <= 0 is False
+    return ok
+
+
+def casadi_values(f_map, sigma, lam_row, p):
+    """Ψ (N, T, n_c), one mapped call per sample."""
+    return np.stack([np.asarray(f_map(lam_row, s, p)).T for s in sigma])
+
+
+def casadi_checks(f_map, sigma, lam_row, p):
+    ok = np.empty(len(sigma), dtype=bool)
+    with np.errstate(invalid="ignore"):
+        for i, s in enumerate(sigma):
+            ok[i] = np.all(np.asarray(f_map(lam_row, s, p)) <= 0.0)
+    return ok
+
+
+def casadi_point_checks(f, sigma, lam, p):
+    """Point by point: T CasADi calls per sample (slower form, for reference only)."""
+    ok = np.empty(len(sigma), dtype=bool)
+    with np.errstate(invalid="ignore"):
+        for i, s in enumerate(sigma):
+            ok[i] = all(np.all(np.asarray(f(l, s, p)) <= 0.0) for l in lam)
+    return ok
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="N = 200, best of 2")
+    ap.add_argument("-n", type=int, default=None, help="samples N [1000; quick 200]")
+    ap.add_argument("-t", type=int, default=257, help="uniform λ points T [257]")
+    ap.add_argument("--block", type=int, default=250, help="samples per numpy kernel call [250]")
+    ap.add_argument("--repeats", type=int, default=None, help="best of k [5; quick 2]")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    N = args.n or (200 if args.quick else 1000)
+    T = args.t
+    reps = args.repeats or (2 if args.quick else 5)
+
+    with tempfile.TemporaryDirectory() as tmp:
+        k, kc, t_build = build(Path(tmp))
+    p = np.array([k.PARAMS[name] for name in k.PARAMS])
+    sigma = np.random.default_rng(args.seed).uniform(LOWER, UPPER, (N, LOWER.size))
+    lam = np.linspace(0.0, 1.0, T)
+    lam_row = lam[None, :]
+    f_map = kc.psi.map(T)  # serial map: one call evaluates all T points
+    n_c = len(k.CONSTRAINTS)
+    print(f"regrasp3: {n_c} constraints, k = {LOWER.size}; N = {N} samples x T = {T} points; "
+          f"build+render+load {t_build:.1f} s; numpy block {args.block}; best of {reps}")
+
+    # ---- validation (a) vs (b), before any timing
+    a = numpy_values(k, sigma, lam, p, args.block)
+    b = casadi_values(f_map, sigma, lam_row, p)
+    nan_a, nan_b = np.isnan(a), np.isnan(b)
+    if not np.array_equal(nan_a, nan_b):
+        raise SystemExit(f"NaN pattern differs: {int((nan_a != nan_b).sum())} values")
+    both = ~nan_a
+    diff = float(np.max(np.abs(a[both] - b[both]))) if both.any() else 0.0
+    rel = float(np.max(np.abs(a[both] - b[both]) / np.maximum(1.0, np.abs(a[both])))) if both.any() else 0.0
+    print(f"validation: max |numpy - casadi| = {diff:.2e} (relative {rel:.2e}) over {both.sum()} values, "
+          f"{nan_a.sum()} NaN in both")
+    if not diff < 1e-9:
+        raise SystemExit(f"numpy and casadi disagree: max |diff| = {diff:.3e} >= 1e-9")
+    with np.errstate(invalid="ignore"):
+        dense_ok = np.all(a <= 0.0, axis=(1, 2))
+    del a, b
+
+    # ---- timing
+    t_np, ok_np = best_of(lambda: numpy_checks(k, sigma, lam, p, args.block), reps)
+    t_ca, ok_ca = best_of(lambda: casadi_checks(f_map, sigma, lam_row, p), max(1, min(reps, 3)))
+    assert np.array_equal(ok_np, dense_ok) and np.array_equal(ok_ca, dense_ok)
+    t_skip, check = best_of(lambda: adaptive_check(k, sigma, p, EPS_P), max(1, min(reps, 3)))
+    s_max = slope_bound(k, sigma, p)
+    t_step, check2 = best_of(lambda: adaptive_check(k, sigma, p, EPS_P, s_max=s_max), max(1, min(reps, 3)))
+    assert np.array_equal(check.feasible, check2.feasible)
+    n_pt = min(N, 20)
+    t_pt, ok_pt = best_of(lambda: casadi_point_checks(kc.psi, sigma[:n_pt], lam, p), 1)
+    assert np.array_equal(ok_pt, dense_ok[:n_pt])
+
+    rows = [("(a) numpy batched psi, N x T", t_np, f"{ok_np.sum()} feasible"),
+            ("(b) casadi psi.map(T), loop over N", t_ca, f"{ok_ca.sum()} feasible"),
+            ("(c) SKIP adaptive_check (with S_max)", t_skip,
+             f"{check.feasible.sum()} feasible, {check.evaluations} psi pts, mean {check.steps.mean():.0f} steps"),
+            ("(c') adaptive_check, S_max given", t_step, "stepping only"),
+            ("(b') casadi point by point (reference)", t_pt * N / n_pt, f"first {n_pt} samples, scaled to N")]
+    print(f"\n{'method':40s} {'time [s]':>9s} {'checks/s':>10s} {'us/check':>9s}  notes")
+    for name, secs, note in rows:
+        print(f"{name:40s} {secs:9.4f} {N / secs:10.0f} {1e6 * secs / N:9.1f}  {note}")
+    ratio = t_ca / t_np
+    print(f"\nratio (a)/(b) checks/s = {ratio:.1f}x  (target >= 50x: {'met' if ratio >= 50 else 'NOT met'})")
+    print(f"ratio (c)/(b) = {t_ca / t_skip:.1f}x; (c')/(b) = {t_ca / t_step:.1f}x; "
+          f"(a)/(b') = {t_pt * N / n_pt / t_np:.0f}x")
+    # the adaptive check keeps a margin eps_p, so it may reject a few samples the dense grid accepts
+    acc_not_dense = int(np.sum(check.feasible & ~dense_ok))
+    dense_not_acc = int(np.sum(~check.feasible & dense_ok))
+    print(f"SKIP vs dense T-grid decisions: {acc_not_dense} accepted-but-dense-infeasible, "
+          f"{dense_not_acc} dense-feasible-but-rejected (margin eps_p = {EPS_P}), gave up {check.gave_up}")
+    print(f"casadi {ca.__version__}, numpy {np.__version__}")
+
+
+if __name__ == "__main__":
+    main()
