@@ -21,6 +21,7 @@ numpy and CasADi kernels.
   nhgen generate examples/*.yaml --check             # exit 1 (with a diff) if outputs would change
   nhgen describe examples/sphere_on_sphere.yaml      # states, inputs, forms, fields
   nhgen analyze examples/sphere_on_sphere.yaml       # controllability, P. Hall basis
+  nhgen regrasp examples/planar3r_regrasp.yaml       # toss-and-catch plan with SKIP
 """
 
 
@@ -82,10 +83,12 @@ def cmd_generate(args) -> int:
             print(f"wrote {folder / name}")
     if results and not args.quiet:
         first = out_root / results[0].name
+        usage = ("    G = k.vector_fields(x)   # x: (..., len(k.STATE)) → (..., n, m)"
+                 if any(kern.name == "vector_fields" for kern in results[0].module.kernels) else
+                 "    psi = k.psi(lam, sigma)  # regrasp constraints; plan with `nhgen regrasp SPEC`")
         print("\nuse the kernels from Python:\n"
               "    from gen.runtime import load_kernels\n"
-              f"    k = load_kernels({str(first)!r})\n"
-              "    G = k.vector_fields(x)   # x: (..., len(k.STATE)) → (..., n, m)")
+              f"    k = load_kernels({str(first)!r})\n" + usage)
     return EXIT_OK
 
 
@@ -114,13 +117,25 @@ def _kernels_for(spec_path, out_root, quiet):
     return spec, folder, load_kernels(folder)
 
 
+def _not_for_regrasp(spec, command) -> bool:
+    """True (after saying so) when ``spec`` is a ``regrasp:`` spec, which ``command`` does not take."""
+    if getattr(spec, "regrasp", None) is None:
+        return False
+    print(f"nhgen: {spec.path} is a regrasp spec: `nhgen {command}` does not apply; "
+          f"use `nhgen regrasp {spec.path}`", file=sys.stderr)
+    return True
+
+
 def cmd_plan(args) -> int:
     import json
 
     import numpy as np
 
     from gen.planners.states import StateSyntaxError, parse_state
+    from gen.spec import load_spec
 
+    if _not_for_regrasp(load_spec(args.spec), "plan"):
+        return EXIT_BAD_INPUT
     spec, folder, k = _kernels_for(args.spec, args.output, args.quiet)
     try:
         x0 = parse_state(args.from_, k.STATE, "--from")
@@ -173,6 +188,108 @@ def cmd_plan(args) -> int:
     return EXIT_OK
 
 
+def _regrasp_frames(k, sigma, p, n_frames):
+    """Stroboscopic frames ``(t, joints (4, 2), bar ends (2, 2) or None)`` of a regrasp plan."""
+    import numpy as np
+
+    P = dict(zip(k.PARAMS, p))
+    lengths = np.array([P["l1"], P["l2"], P["l3"]])
+    t_r, t_f = float(sigma[-2]), float(sigma[-1])
+    frames = []
+    for t in np.linspace(0.0, t_r + t_f, n_frames):
+        phase, lam = (0, t / t_r) if t < t_r else (1, (t - t_r) / t_f)
+        q = k.reference(np.array([lam]), sigma, p)[phase, :3]
+        angles = np.cumsum(q)
+        joints = np.vstack([[0.0, 0.0], np.cumsum(lengths[:, None] * np.stack([np.cos(angles), np.sin(angles)], 1), 0)])
+        if phase == 0:  # held: centre at the end effector, long axis along its y axis
+            centre, theta = joints[-1], angles[-1]
+        else:
+            bar = k.flight(np.array([lam]), sigma, p)
+            centre, theta = bar[:2], bar[2]
+        half = P["L_o"] / 2 * np.array([-np.sin(theta), np.cos(theta)])
+        frames.append((t, joints, np.stack([centre - half, centre + half]), phase))
+    return frames
+
+
+def _plot_regrasp(k, sigma, p, path, title, n_frames=12):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 6))
+    frames = _regrasp_frames(k, sigma, p, n_frames)
+    cmap = plt.get_cmap("viridis")
+    for i, (t, joints, bar, phase) in enumerate(frames):
+        color = cmap(i / max(1, len(frames) - 1))
+        ax.plot(joints[:, 0], joints[:, 1], "-o", color=color, lw=2, ms=3, alpha=0.8,
+                label=f"t = {t:.2f} s" if i in (0, len(frames) - 1) else None)
+        ax.plot(bar[:, 0], bar[:, 1], "-", color="crimson" if phase else "black", lw=3, alpha=0.8)
+    ax.axhline(dict(zip(k.PARAMS, p))["y_floor"], color="gray", ls="--", lw=1, label="floor")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(title + "\n(bar: black held, red in flight)")
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def cmd_regrasp(args) -> int:
+    import json
+
+    import numpy as np
+
+    from gen.spec import load_spec
+
+    spec = load_spec(args.spec)
+    if spec.regrasp is None:
+        print(f"nhgen: {args.spec} is not a regrasp spec (it has no top-level 'regrasp:' section)",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    spec, folder, k = _kernels_for(args.spec, args.output, args.quiet)
+    from gen.planners.skip import skip
+    from gen.spec.regrasp import SIGMA_NAMES
+
+    r = spec.regrasp
+    if tuple(k.SIGMA) != SIGMA_NAMES:
+        print(f"nhgen: {folder} has σ = {k.SIGMA}, not the spec's box entries {SIGMA_NAMES}", file=sys.stderr)
+        return EXIT_FAILED
+    p = np.array(list(k.PARAMS.values()), float)  # the spec's arm and task values (regenerated if stale)
+    overrides = {"p_feasible": args.p_feasible}
+    if args.samples:
+        overrides["n_samples"] = args.samples
+    result = skip(k, np.array(r.lower), np.array(r.upper), p, cost=r.cost, seed=args.seed, **overrides)
+    if not result.success:
+        print(f"nhgen: {spec.name}: {result.message}", file=sys.stderr)
+        return EXIT_FAILED
+    sigma = result.sigma
+    t_r, t_f = float(sigma[-2]), float(sigma[-1])
+    data = {"spec": spec.name, "seed": args.seed, "cost_kind": r.cost, "cost": float(result.cost),
+            "sigma": {name: float(v) for name, v in zip(k.SIGMA, sigma)},
+            "t_r": t_r, "t_f": t_f, "t_g": t_r + t_f,
+            "n_samples": result.n_samples, "n_feasible": result.n_feasible,
+            "start_cost": float(result.start_cost), "iterations": result.iterations, "stop": result.stop,
+            "message": result.message,
+            "box": {name: list(b) for name, b in zip(k.SIGMA, r.box)},
+            "params": dict(zip(k.PARAMS, p.tolist()))}
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    print(f"{spec.name}: regrasp plan (SKIP, seed {args.seed}, cost {r.cost})")
+    print("  sigma* =")
+    for name, value in data["sigma"].items():
+        print(f"    {name:>5} = {value:.10g}")
+    print(f"  t_r = {t_r:.6g} s, t_g = {t_r + t_f:.6g} s, cost ({r.cost}) = {result.cost:.6g}")
+    print(f"  N = {result.n_samples} samples, {result.n_feasible} feasible; {result.message}")
+    print(f"plan written to {out}")
+    if args.plot:
+        _plot_regrasp(k, sigma, p, args.plot, f"{spec.name}: t_r = {t_r:.3f} s, t_g = {t_r + t_f:.3f} s")
+        print(f"plot written to {args.plot}")
+    return EXIT_OK
+
+
 def cmd_analyze(args) -> int:
     from gen.contact import build_system
     from gen.lie import analyze
@@ -180,6 +297,8 @@ def cmd_analyze(args) -> int:
     from gen.spec import load_spec
 
     spec = load_spec(args.spec)
+    if _not_for_regrasp(spec, "analyze"):
+        return EXIT_BAD_INPUT
     system = build_system(spec, _progress(args.quiet))
     depth = args.depth or int((spec.lie or {}).get("depth", 3))
     report = analyze(system, depth, (spec.lie or {}).get("basis"), _progress(args.quiet),
@@ -190,7 +309,10 @@ def cmd_analyze(args) -> int:
 
 def cmd_describe(args) -> int:
     from gen.describe import describe
+    from gen.spec import load_spec
 
+    if _not_for_regrasp(load_spec(args.spec), "describe"):
+        return EXIT_BAD_INPUT
     print(describe(args.spec, latex=args.latex))
     return EXIT_OK
 
@@ -264,6 +386,27 @@ def build_parser() -> argparse.ArgumentParser:
                     help="where the generated kernels live (default generated/)")
     pl.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     pl.set_defaults(func=cmd_plan)
+
+    rg = sub.add_parser("regrasp", help="plan a toss and catch of a regrasp spec with SKIP",
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        description="Plan SPEC's dynamic regrasp (a 'regrasp:' spec) with SKIP over the spec's "
+                                    "box Σ and cost: N uniform samples, adaptive feasibility checks, then "
+                                    "projected gradient descent. The kernels are (re)generated first when "
+                                    "missing or stale. Exit 1 when no sample is feasible.",
+                        epilog="examples:\n"
+                               "  nhgen regrasp examples/planar3r_regrasp.yaml --seed 0 --plot toss.png\n"
+                               "  nhgen regrasp examples/planar3r_regrasp.yaml --seed 1 --out toss.json")
+    rg.add_argument("spec", metavar="SPEC")
+    rg.add_argument("--seed", type=int, default=0, help="the sampler's seed (default 0)")
+    rg.add_argument("--p-feasible", type=float, default=0.01, metavar="P",
+                    help="stated lower bound on the feasible fraction of Σ; sets N (default 0.01: 459 samples)")
+    rg.add_argument("--samples", type=int, default=None, metavar="N", help="override the number of samples")
+    rg.add_argument("--out", default="plan.json", metavar="FILE", help="plan file (default plan.json)")
+    rg.add_argument("--plot", metavar="FILE.png", help="also draw the arm and the bar at several instants")
+    rg.add_argument("-o", "--output", default="generated", metavar="DIR",
+                    help="where the generated kernels live (default generated/)")
+    rg.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    rg.set_defaults(func=cmd_regrasp)
 
     d = sub.add_parser("describe", help="print a spec's states, inputs, forms and fields",
                        formatter_class=argparse.RawDescriptionHelpFormatter,

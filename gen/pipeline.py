@@ -40,8 +40,24 @@ def lie_report(spec, system, progress=None):
     return analyze(system, int(spec.lie.get("depth", 2)), spec.lie.get("basis"), progress)
 
 
+def regrasp_kernel_module(spec, progress=None) -> KernelModule:
+    """The SKIP constraint kernels of a ``regrasp:`` spec (arm, motion, Ψ, ∂Ψ/∂λ, ...)."""
+    from .dynamics import Link, planar_arm
+    from .regrasp import regrasp_module, regrasp_motion
+
+    say = progress or (lambda message: None)
+    r = spec.regrasp
+    say(f"deriving the dynamics of a planar {len(r.links)}-R arm")
+    arm = planar_arm([Link(*link) for link in r.links], gravity=r.gravity)
+    say("building the regrasp motion and its constraints")
+    motion = regrasp_motion(arm, r.task)
+    return regrasp_module(spec.name, motion, spec_hash(spec.source_text), spec.description or None)
+
+
 def build_module(spec, progress=None):
     """``(KernelModule, notes)`` for ``spec``."""
+    if spec.regrasp is not None:
+        return regrasp_kernel_module(spec, progress), ()
     system = build_system(spec, progress)
     report = lie_report(spec, system, progress)
     triangular, why_not = None, None

@@ -29,7 +29,10 @@ from gen.runtime import load_kernels
 from gen.spec import load_spec, symbol
 
 ROOT = Path(__file__).resolve().parents[1]
-EXAMPLES = sorted((ROOT / "examples").glob("*.yaml"))
+# Rolling-contact and system: specs only. regrasp: specs (examples/planar3r_regrasp.yaml) are not
+# a contact/system model (no build_system); their numpy and CasADi kernels are compared in
+# tests/test_regrasp.py (test_numpy_and_casadi_agree) and tests/test_regrasp_cli.py instead.
+EXAMPLES = [p for p in sorted((ROOT / "examples").glob("*.yaml")) if load_spec(p).regrasp is None]
 NAMES = [p.stem for p in EXAMPLES]
 RTOL = 1e-12
 N_POINTS = 20

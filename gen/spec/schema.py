@@ -8,6 +8,7 @@ import sympy
 from .errors import format_key_path
 from .expressions import symbol
 from .reader import Reader
+from .regrasp import RegraspSpec, read_regrasp
 from .surfaces import read_surface
 from .yaml_loader import parse_yaml, read_text
 
@@ -70,6 +71,7 @@ class Spec:
     path: str
     source_text: str = field(repr=False)
     system: SystemSpec | None = None
+    regrasp: RegraspSpec | None = None  # a ``regrasp:`` spec (gen.spec.regrasp); object None, fingers ()
 
     @property
     def parameter_symbols(self) -> dict[str, sympy.Symbol]:
@@ -88,6 +90,8 @@ def load_spec(path) -> Spec:
 def _read_spec(reader: Reader, data: dict, text: str) -> Spec:
     if isinstance(data, dict) and "system" in data:
         return _read_system_spec(reader, data, text)
+    if isinstance(data, dict) and "regrasp" in data:
+        return _read_regrasp_spec(reader, data, text)
     reader.check_keys(data, (), ("name", "object", "fingers"),
                       ("description", "parameters", "inputs", "lie"), "a spec")
     name = reader.identifier(data["name"], ("name",), "a spec name")
@@ -145,6 +149,19 @@ def _read_system_spec(reader: Reader, data: dict, text: str) -> Spec:
     parameters = {key: float(sympy.N(value)) for key, value in reader.parameters.items()}
     system = SystemSpec(states, inputs, tuple(columns), tuple(boxes), reader.line(path))
     return Spec(name, description, parameters, None, (), DEFAULT_INPUTS, lie, reader.file, text, system)
+
+
+def _read_regrasp_spec(reader: Reader, data: dict, text: str) -> Spec:
+    """A spec with ``regrasp: {arm, task, box, cost}`` (a toss and catch planned by SKIP)."""
+    reader.check_keys(data, (), ("name", "regrasp"), ("description", "parameters"),
+                      "a regrasp spec (object, fingers, system and lie are not used with regrasp)")
+    name = reader.identifier(data["name"], ("name",), "a spec name")
+    description = reader.string(data.get("description", ""), ("description",), "a text")
+    reader.parameters = _read_parameters(reader, data.get("parameters", {}))
+    regrasp = read_regrasp(reader, data["regrasp"])
+    parameters = {key: float(sympy.N(value)) for key, value in reader.parameters.items()}
+    return Spec(name, description, parameters, None, (), DEFAULT_INPUTS, None, reader.file, text,
+                regrasp=regrasp)
 
 
 def _names(reader, value, path, what) -> tuple[str, ...]:

@@ -1,0 +1,146 @@
+"""The ``regrasp:`` spec kind: a planar 3-R arm tossing a bar and catching it at a new grasp.
+
+    name: planar3r_regrasp
+    regrasp:
+      arm: {links: [{length, mass, com, inertia, viscous}, ×3], gravity: 9.81}
+      task: {q0, zeta, tau_max, q_min, q_max, qd_max, floor, tol_release, tol_catch,
+             bar_mass, bar_length}         # every key optional (RegraspTask defaults)
+      box: {q1_r: [lo, hi], …}             # one interval per σ entry (SIGMA_NAMES)
+      cost: time | effort                  # optional, default time
+
+Every number is a constant (``reader.constant``: numbers, pi, E); errors name file:line and
+the key path. The kernels are built by :func:`gen.pipeline.build_module` with
+:func:`gen.regrasp.regrasp_module`; ``nhgen regrasp`` plans with SKIP over ``box``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # imported lazily: gen.regrasp itself imports gen.spec
+    from ..regrasp.motion import RegraspTask
+
+# σ of regrasp_motion with its default options (3 joints, quintic release, quartic
+# interception, release orientation from the construction); tests/test_regrasp_cli.py checks
+# it against the generated SIGMA.
+SIGMA_NAMES = ("q1_r", "q2_r", "q1_g", "q2_g", "q3_g", "w1_4", "w1_5", "w2_4", "w2_5", "w3_4", "w3_5",
+               "t_r", "t_f")
+COSTS = ("time", "effort")
+LINK_KEYS = ("length", "mass", "com", "inertia", "viscous")
+N_JOINTS = 3
+_VECTORS = {"q0": N_JOINTS, "zeta": 3, "tau_max": N_JOINTS, "q_min": N_JOINTS, "q_max": N_JOINTS,
+            "qd_max": N_JOINTS}
+_POSITIVE = ("tau_max", "qd_max", "tol_release", "tol_catch", "bar_mass", "bar_length")
+
+
+@dataclass(frozen=True)
+class RegraspSpec:
+    """``links``: per link ``(length, mass, com, inertia, viscous)``; ``gravity``; ``task``;
+    ``box``: ``(lower, upper)`` tuples in :data:`SIGMA_NAMES` order; ``cost``."""
+
+    links: tuple[tuple[float, ...], ...]
+    gravity: float
+    task: RegraspTask
+    box: tuple[tuple[float, float], ...]
+    cost: str
+    line: int | None
+
+    @property
+    def lower(self) -> tuple[float, ...]:
+        return tuple(lo for lo, _ in self.box)
+
+    @property
+    def upper(self) -> tuple[float, ...]:
+        return tuple(hi for _, hi in self.box)
+
+
+def _number(reader, value, path) -> float:
+    return float(reader.constant(value, path))
+
+
+def _positive(reader, value, path, what) -> float:
+    x = _number(reader, value, path)
+    if not x > 0:
+        raise reader.error(path, f"{what} > 0", f"{x:g}")
+    return x
+
+
+def read_regrasp(reader, value, path=("regrasp",)) -> RegraspSpec:
+    body = reader.mapping(value, path, "a mapping with arm, task and box")
+    reader.check_keys(body, path, ("arm", "box"), ("task", "cost"), "regrasp")
+    links, gravity = _read_arm(reader, body["arm"], path + ("arm",))
+    task = _read_task(reader, body.get("task", {}), path + ("task",))
+    box = _read_box(reader, body["box"], path + ("box",))
+    cost = reader.choice(body.get("cost", "time"), path + ("cost",), COSTS)
+    return RegraspSpec(links, gravity, task, box, cost, reader.line(path))
+
+
+def _read_arm(reader, value, path):
+    arm = reader.mapping(value, path, "a mapping with links (and optionally gravity)")
+    reader.check_keys(arm, path, ("links",), ("gravity",), "regrasp.arm")
+    where = path + ("links",)
+    items = reader.sequence(arm["links"], where, f"a list of {N_JOINTS} links (a planar 3-R arm)", N_JOINTS)
+    links = []
+    for i, item in enumerate(items):
+        at = where + (i,)
+        link = reader.mapping(item, at, "a link: {length, mass, com, inertia, viscous}")
+        reader.check_keys(link, at, ("length", "mass", "com", "inertia"), ("viscous",), "a link")
+        values = []
+        for key in LINK_KEYS:
+            if key == "viscous":
+                x = _number(reader, link.get(key, 0), at + (key,))
+                if x < 0:
+                    raise reader.error(at + (key,), "a viscous friction coefficient >= 0", f"{x:g}")
+            else:
+                x = _positive(reader, link[key], at + (key,), f"a link {key}")
+            values.append(x)
+        links.append(tuple(values))
+    gravity = _positive(reader, arm.get("gravity", 9.81), path + ("gravity",), "gravity")
+    return tuple(links), gravity
+
+
+def _read_task(reader, value, path) -> "RegraspTask":
+    from ..regrasp.motion import RegraspTask
+
+    task = reader.mapping(value, path, "a mapping of task values (RegraspTask fields)")
+    names = tuple(f.name for f in fields(RegraspTask))
+    reader.check_keys(task, path, (), names, "regrasp.task")
+    values = {}
+    for key, raw in task.items():
+        at = path + (key,)
+        if key in _VECTORS:
+            n = _VECTORS[key]
+            items = reader.sequence(raw, at, f"a list of {n} numbers", n)
+            xs = tuple(_number(reader, x, at + (i,)) for i, x in enumerate(items))
+            if key in _POSITIVE:
+                for i, x in enumerate(xs):
+                    if not x > 0:
+                        raise reader.error(at + (i,), f"{key} > 0", f"{x:g}")
+            values[key] = xs
+        elif key in _POSITIVE:
+            values[key] = _positive(reader, raw, at, key)
+        else:
+            values[key] = _number(reader, raw, at)
+    result = RegraspTask(**values)
+    for j, (lo, hi) in enumerate(zip(result.q_min, result.q_max)):
+        if not lo < hi:
+            raise reader.error(path + ("q_max" if "q_max" in task else "q_min",),
+                               f"q_min < q_max for joint {j + 1}", f"[{lo:g}, {hi:g}]")
+    return result
+
+
+def _read_box(reader, value, path):
+    box = reader.mapping(value, path, "a mapping σ name → [lo, hi], one per σ entry: "
+                         + ", ".join(SIGMA_NAMES))
+    reader.check_keys(box, path, SIGMA_NAMES, (), "regrasp.box (one interval per σ entry)")
+    out = []
+    for name in SIGMA_NAMES:
+        at = path + (name,)
+        lo, hi = (_number(reader, x, at + (i,)) for i, x in enumerate(reader.sequence(box[name], at, "[lo, hi]", 2)))
+        if not lo < hi:
+            raise reader.error(at, "[lo, hi] with lo < hi", f"[{lo:g}, {hi:g}]")
+        if name in ("t_r", "t_f") and not lo > 0:
+            raise reader.error(at, f"a positive time interval ({name} > 0)", f"[{lo:g}, {hi:g}]")
+        out.append((lo, hi))
+    return tuple(out)
