@@ -92,17 +92,15 @@ def cmd_generate(args) -> int:
     return EXIT_OK
 
 
-def _kernels_for(spec_path, out_root, quiet):
-    """The generated numpy module of a spec, regenerated first if missing or stale."""
+def _kernels_for(spec, spec_path, out_root, quiet):
+    """The generated numpy module of a loaded spec, regenerated first if missing or stale."""
     import json
 
     from gen import __version__
     from gen.emit import write_tree_atomic
     from gen.pipeline import generate, spec_hash
     from gen.runtime import load_kernels
-    from gen.spec import load_spec
 
-    spec = load_spec(spec_path)
     folder = Path(out_root) / spec.name
     manifest = folder / "manifest.json"
     fresh = False
@@ -114,7 +112,16 @@ def _kernels_for(spec_path, out_root, quiet):
         print(f"generating {spec_path} → {folder}/", file=sys.stderr)
         result = generate(spec_path, ("numpy", "casadi"), _progress(quiet))
         write_tree_atomic(folder, result.files)
-    return spec, folder, load_kernels(folder)
+    return folder, load_kernels(folder)
+
+
+def _write_json(path, data) -> Path:
+    import json
+
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    return out
 
 
 def _not_for_regrasp(spec, command) -> bool:
@@ -127,16 +134,15 @@ def _not_for_regrasp(spec, command) -> bool:
 
 
 def cmd_plan(args) -> int:
-    import json
-
     import numpy as np
 
     from gen.planners.states import StateSyntaxError, parse_state
     from gen.spec import load_spec
 
-    if _not_for_regrasp(load_spec(args.spec), "plan"):
+    spec = load_spec(args.spec)
+    if _not_for_regrasp(spec, "plan"):
         return EXIT_BAD_INPUT
-    spec, folder, k = _kernels_for(args.spec, args.output, args.quiet)
+    folder, k = _kernels_for(spec, args.spec, args.output, args.quiet)
     try:
         x0 = parse_state(args.from_, k.STATE, "--from")
         xf = parse_state(args.to, k.STATE, "--to")
@@ -165,9 +171,7 @@ def cmd_plan(args) -> int:
         print(f"nhgen: planning failed: {err}", file=sys.stderr)
         return EXIT_FAILED
     data = {"spec": spec.name, "state": list(k.STATE), "from": x0.tolist(), "to": xf.tolist(), **data}
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    out = _write_json(args.out, data)
     if args.method == "triangular":
         print(f"{spec.name}: triangular plan ({data['variant']}), {len(data['lambdas'])} intervals of T = {args.T:g}")
     else:
@@ -188,57 +192,7 @@ def cmd_plan(args) -> int:
     return EXIT_OK
 
 
-def _regrasp_frames(k, sigma, p, n_frames):
-    """Stroboscopic frames ``(t, joints (4, 2), bar ends (2, 2) or None)`` of a regrasp plan."""
-    import numpy as np
-
-    P = dict(zip(k.PARAMS, p))
-    lengths = np.array([P["l1"], P["l2"], P["l3"]])
-    t_r, t_f = float(sigma[-2]), float(sigma[-1])
-    frames = []
-    for t in np.linspace(0.0, t_r + t_f, n_frames):
-        phase, lam = (0, t / t_r) if t < t_r else (1, (t - t_r) / t_f)
-        q = k.reference(np.array([lam]), sigma, p)[phase, :3]
-        angles = np.cumsum(q)
-        joints = np.vstack([[0.0, 0.0], np.cumsum(lengths[:, None] * np.stack([np.cos(angles), np.sin(angles)], 1), 0)])
-        if phase == 0:  # held: centre at the end effector, long axis along its y axis
-            centre, theta = joints[-1], angles[-1]
-        else:
-            bar = k.flight(np.array([lam]), sigma, p)
-            centre, theta = bar[:2], bar[2]
-        half = P["L_o"] / 2 * np.array([-np.sin(theta), np.cos(theta)])
-        frames.append((t, joints, np.stack([centre - half, centre + half]), phase))
-    return frames
-
-
-def _plot_regrasp(k, sigma, p, path, title, n_frames=12):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 6))
-    frames = _regrasp_frames(k, sigma, p, n_frames)
-    cmap = plt.get_cmap("viridis")
-    for i, (t, joints, bar, phase) in enumerate(frames):
-        color = cmap(i / max(1, len(frames) - 1))
-        ax.plot(joints[:, 0], joints[:, 1], "-o", color=color, lw=2, ms=3, alpha=0.8,
-                label=f"t = {t:.2f} s" if i in (0, len(frames) - 1) else None)
-        ax.plot(bar[:, 0], bar[:, 1], "-", color="crimson" if phase else "black", lw=3, alpha=0.8)
-    ax.axhline(dict(zip(k.PARAMS, p))["y_floor"], color="gray", ls="--", lw=1, label="floor")
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_title(title + "\n(bar: black held, red in flight)")
-    ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-
-
 def cmd_regrasp(args) -> int:
-    import json
-
     import numpy as np
 
     from gen.spec import load_spec
@@ -248,7 +202,7 @@ def cmd_regrasp(args) -> int:
         print(f"nhgen: {args.spec} is not a regrasp spec (it has no top-level 'regrasp:' section)",
               file=sys.stderr)
         return EXIT_BAD_INPUT
-    spec, folder, k = _kernels_for(args.spec, args.output, args.quiet)
+    folder, k = _kernels_for(spec, args.spec, args.output, args.quiet)
     from gen.planners.skip import skip
     from gen.spec.regrasp import SIGMA_NAMES
 
@@ -274,9 +228,7 @@ def cmd_regrasp(args) -> int:
             "message": result.message,
             "box": {name: list(b) for name, b in zip(k.SIGMA, r.box)},
             "params": dict(zip(k.PARAMS, p.tolist()))}
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    out = _write_json(args.out, data)
     print(f"{spec.name}: regrasp plan (SKIP, seed {args.seed}, cost {r.cost})")
     print("  sigma* =")
     for name, value in data["sigma"].items():
@@ -285,14 +237,16 @@ def cmd_regrasp(args) -> int:
     print(f"  N = {result.n_samples} samples, {result.n_feasible} feasible; {result.message}")
     print(f"plan written to {out}")
     if args.plot:
-        _plot_regrasp(k, sigma, p, args.plot, f"{spec.name}: t_r = {t_r:.3f} s, t_g = {t_r + t_f:.3f} s")
+        from gen.planners.plot import plot_regrasp
+
+        plot_regrasp(k, sigma, p, args.plot, f"{spec.name}: t_r = {t_r:.3f} s, t_g = {t_r + t_f:.3f} s")
         print(f"plot written to {args.plot}")
     return EXIT_OK
 
 
 def cmd_analyze(args) -> int:
     from gen.contact import build_system
-    from gen.lie import analyze
+    from gen.lie import DEFAULT_DEPTH, analyze
     from gen.lie.report import format_report
     from gen.spec import load_spec
 
@@ -300,7 +254,7 @@ def cmd_analyze(args) -> int:
     if _not_for_regrasp(spec, "analyze"):
         return EXIT_BAD_INPUT
     system = build_system(spec, _progress(args.quiet))
-    depth = args.depth or int((spec.lie or {}).get("depth", 3))
+    depth = args.depth or int((spec.lie or {}).get("depth", DEFAULT_DEPTH))
     report = analyze(system, depth, (spec.lie or {}).get("basis"), _progress(args.quiet),
                      samples=args.samples)
     print(format_report(report, system))

@@ -60,19 +60,19 @@ def system_module(system: ControlSystem, spec_hash: str, description: str = "",
                     f"Torsion form T of the {label}. Shape (..., 1, 2)."),
         ]
     constants = {}
+
+    def make(*args):
+        return _kernel(system, *args)
+
     if lie is not None:
         from .lie.kernels import lie_kernels
-
-        def make(*args):
-            return _kernel(system, *args)
 
         more, constants = lie_kernels(lie, make, x, p)
         kernels += more
     if triangular is not None:
         from .triangular.kernels import triangular_kernels
 
-        more, extra = triangular_kernels(triangular, system.states,
-                                         lambda *args: _kernel(system, *args), x, p)
+        more, extra = triangular_kernels(triangular, system.states, make, x, p)
         kernels += more
         constants = {**constants, **extra}
     params = {s.name: float(v) for s, v in system.params.items()}

@@ -35,9 +35,9 @@ def lie_report(spec, system, progress=None):
     """The Lie analysis a spec asks for with ``lie: {depth, basis}``, or None."""
     if not spec.lie:
         return None
-    from .lie import analyze
+    from .lie import DEFAULT_DEPTH, analyze
 
-    return analyze(system, int(spec.lie.get("depth", 2)), spec.lie.get("basis"), progress)
+    return analyze(system, int(spec.lie.get("depth", DEFAULT_DEPTH)), spec.lie.get("basis"), progress)
 
 
 def regrasp_kernel_module(spec, progress=None) -> KernelModule:

@@ -21,7 +21,7 @@ import sympy
 
 from gen.contact import build_system
 from gen.geometry.surface import bind_abstract
-from gen.lie import analyze
+from gen.lie import DEFAULT_DEPTH, analyze
 from gen.triangular import NotTriangular, triangular_form
 from gen.emit import write_tree_atomic
 from gen.pipeline import generate
@@ -97,7 +97,7 @@ class Reference:
         self.fns = {name: sympy.lambdify(args, expr, modules="mpmath", cse=True) for name, (expr, _) in exprs.items()}
         spec = load_spec(spec_path)
         if spec.lie:
-            report = analyze(system, int(spec.lie.get("depth", 2)), spec.lie.get("basis"))
+            report = analyze(system, int(spec.lie.get("depth", DEFAULT_DEPTH)), spec.lie.get("basis"))
             lie = {"hall_fields": sympy.Matrix.hstack(*report.fields)}
             if report.extended_problem is None:
                 lie["extended_fields"] = sympy.Matrix.hstack(*[report.fields[i] for i in report.extended])

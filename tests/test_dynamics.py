@@ -123,7 +123,7 @@ def planar_energy(q, qd, P, n):
         th += q[i - 1]
         w += qd[i - 1]
         l, m, c, inertia = P[f"l{i}"], P[f"m{i}"], P[f"c{i}"], P[f"I{i}"]
-        cx, cy = px + c * np.cos(th), py + c * np.sin(th)
+        cy = py + c * np.sin(th)
         cvx, cvy = vx - c * w * np.sin(th), vy + c * w * np.cos(th)
         T += 0.5 * m * (cvx ** 2 + cvy ** 2) + 0.5 * inertia * w ** 2
         V += m * P["g"] * cy

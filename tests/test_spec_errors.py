@@ -112,7 +112,7 @@ def test_yaml_python_tags_are_refused(tmp_path):
     marker = tmp_path / "pwned"
     err = error_for(tmp_path, GOOD + f'description: !!python/object/apply:os.system ["touch {marker}"]\n')
     assert err.key_path == "description" and err.line == 9
-    err = error_for(tmp_path, GOOD + f'description: !!python/name:os.system ""\n')
+    err = error_for(tmp_path, GOOD + 'description: !!python/name:os.system ""\n')
     assert err.line == 9
     assert not marker.exists()
 

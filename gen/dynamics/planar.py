@@ -103,7 +103,7 @@ def planar_arm(links, *, gravity=9.81, coulomb: bool = False, epsilon=0.01, kp=1
     return assemble(
         name, n, q, qd, q_d, qd_d, qdd_d, P, M, V, friction,
         fk, (3,), "end-effector pose (x, y, φ) in the base frame: tip of link n, φ = q1 + … + qn",
-        jac, (3, n), f"∂(x, y, φ)/∂q: row r is the gradient of fk entry r, column j joint j",
+        jac, (3, n), "∂(x, y, φ)/∂q: row r is the gradient of fk entry r, column j joint j",
         kp, kd,
         description=f"Planar {n}-R arm, gravity along −y; parameters ({params_doc}).",
         trig_ops=trig_ops,

@@ -16,6 +16,7 @@ from ..geometry.surface import bind_abstract
 from .brackets import hall_fields
 from .hall import HallBasis
 
+DEFAULT_DEPTH = 3  # bracket degree when a spec says lie: without a depth
 RANK_TOL = 1e-8
 ZERO_TOL = 1e-10
 SAMPLES = 40
@@ -37,6 +38,7 @@ class LieReport:
     extended_problem: str | None
     singular_points: list = field(default_factory=list)  # (state tuple, rank)
     samples: np.ndarray | None = None
+    sample_ranks: list = field(default_factory=list)  # rank of all brackets at each sample
 
     @property
     def controllable(self) -> bool:
@@ -82,7 +84,7 @@ def evaluator(columns, system):
     return evaluate
 
 
-def _numeric_rank(a: np.ndarray) -> int:
+def numeric_rank(a: np.ndarray) -> int:
     if a.shape[1] == 0:
         return 0
     s = np.linalg.svd(a, compute_uv=False)
@@ -122,7 +124,7 @@ def analyze(system, depth: int, basis_labels=None, progress=None, samples: int =
         if symbolic:
             growth.append(sympy.Matrix.hstack(*[fields[k] for k in idx]).rank(simplify=True))
         else:
-            growth.append(max(_numeric_rank(values[i][:, idx]) for i in range(len(points))))
+            growth.append(max(numeric_rank(values[i][:, idx]) for i in range(len(points))))
     method = "symbolic" if symbolic else f"numeric at {len(points)} sample points"
 
     nilpotent = None
@@ -143,13 +145,13 @@ def analyze(system, depth: int, basis_labels=None, progress=None, samples: int =
         extended = []
         for k in range(len(basis)):
             trial = extended + [k]
-            if max(_numeric_rank(values[i][:, trial]) for i in range(len(points))) > len(extended):
+            if max(numeric_rank(values[i][:, trial]) for i in range(len(points))) > len(extended):
                 extended = trial
             if len(extended) == n:
                 break
     if extended is not None and problem is None:
         for i, point in enumerate(points):
-            r = _numeric_rank(values[i][:, extended])
+            r = numeric_rank(values[i][:, extended])
             if r < n:
                 singular.append((tuple(float(v) for v in point), r))
         if len(singular) == len(points):
@@ -158,5 +160,6 @@ def analyze(system, depth: int, basis_labels=None, progress=None, samples: int =
     if extended is None and problem is None:
         problem = (f"the brackets up to degree {depth} span rank {growth[-1]} of {n}: "
                    "no extended system spans the tangent space")
+    ranks = [numeric_rank(v) for v in values]
     return LieReport(basis, fields, n, method, growth, zero, nilpotent, nonholonomy, extended,
-                     problem, singular, points)
+                     problem, singular, points, ranks)

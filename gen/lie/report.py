@@ -26,11 +26,8 @@ def format_report(report, system) -> str:
              f"{system.m} inputs ({', '.join(system.inputs)})"]
     lines.append(f"P. Hall basis up to degree {basis.depth} ({len(basis)} elements): {', '.join(basis.labels)}")
     lines.append(f"growth vector ({report.method}): {', '.join(map(str, report.growth))}")
-    if report.samples is not None:
-        from .analysis import _numeric_rank, evaluator
-
-        values = evaluator(report.fields, system)(report.samples)
-        ranks = Counter(_numeric_rank(v) for v in values)
+    if report.sample_ranks:
+        ranks = Counter(report.sample_ranks)
         lines.append("rank of all brackets at the sample points: " + ", ".join(
             f"{r} at {c} of {len(report.samples)}" for r, c in sorted(ranks.items(), reverse=True)))
     zero = [(label, how) for label, how in zip(basis.labels, report.zero) if how]
