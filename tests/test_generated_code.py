@@ -13,7 +13,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_generated_modules_import_only_numpy_or_casadi():
     for path in sorted((ROOT / "generated").glob("*/*_kernels.py")):
         imports = set(re.findall(r"^\s*(?:import|from)\s+([A-Za-z_][\w.]*)", path.read_text(), re.M))
-        allowed = {"numpy"} if path.name.startswith("numpy") else {"casadi", "os"}
+        allowed = ({"numpy"} if path.name.startswith("numpy")
+                   else {"casadi", "numpy", "collections", "math", "os", "tempfile", "threading"})
         assert imports <= allowed, f"{path}: imports {sorted(imports)}"
 
 

@@ -12,14 +12,35 @@ Each kernel is a ``casadi.Function`` with named inputs, its arguments:
 
 and one named output. Call ``default_params()`` for the parameter vector of the defaults;
 use ``f.map(N)`` for batches and ``compile_c`` to build the kernels as C through CasADi's
-code generator.
+code generator; ``evaluator(name)`` evaluates a kernel (or its compiled external) on numpy
+arrays through ``Function.buffer()``, without DM conversions or copies.
 Convention: sigma (..., k) in SIGMA order: the motion parameters; lam (..., 1): the normalised phase time; no state, no inputs and no domain conditions.
 """
 
+import math
+import os
+import tempfile
+import threading
+from collections import OrderedDict
+
 import casadi as ca
+import numpy as np
 
 PARAMS = {'l1': 0.4, 'm1': 2.0, 'c1': 0.2, 'I1': 0.03, 'b1': 0.05, 'l2': 0.35, 'm2': 1.5, 'c2': 0.17, 'I2': 0.02, 'b2': 0.05, 'l3': 0.15, 'm3': 0.5, 'c3': 0.07, 'I3': 0.002, 'b3': 0.02, 'g': 9.81, 'kp1': 100.0, 'kp2': 100.0, 'kp3': 100.0, 'kd1': 20.0, 'kd2': 20.0, 'kd3': 20.0, 'q0_1': -1.2, 'q0_2': 1.6, 'q0_3': 0.6, 'm_o': 0.1, 'L_o': 0.2, 'zeta_x': 0.0, 'zeta_y': 0.05, 'zeta_th': 3.141592653589793, 'tau_max1': 40.0, 'tau_max2': 25.0, 'tau_max3': 8.0, 'q_min1': -2.6, 'q_min2': 0.15, 'q_min3': -2.6, 'q_max1': 2.6, 'q_max2': 2.6, 'q_max3': 2.6, 'qd_max1': 8.0, 'qd_max2': 10.0, 'qd_max3': 15.0, 'y_floor': -0.6, 'tol_release': 0.02, 'tol_catch': 0.001}
 KERNELS = ('psi', 'dpsi_dlam', 'torques', 'reference', 'flight', 'relative_state', 'release_state', 'catch_state', 'goal_time', 'effort_density')
+# kernel: (output shape as the numpy backend returns it per point, index of the parameter argument or None)
+LAYOUT = {
+    "psi": ((43,), 2),
+    "dpsi_dlam": ((43,), 2),
+    "torques": ((2, 3), 2),
+    "reference": ((2, 9), 2),
+    "flight": ((6,), 2),
+    "relative_state": ((6,), 2),
+    "release_state": ((12,), 1),
+    "catch_state": ((12,), 1),
+    "goal_time": ((1,), 1),
+    "effort_density": ((1,), 2),
+}
 SIGMA = ('q1_r', 'q2_r', 'q1_g', 'q2_g', 'q3_g', 'w1_4', 'w1_5', 'w2_4', 'w2_5', 'w3_4', 'w3_5', 't_r', 't_f')
 SIGMA_DOC = ('release angle of joint 1 [rad]', 'release angle of joint 2 [rad]', 'catch angle of joint 1 [rad]', 'catch angle of joint 2 [rad]', 'catch angle of joint 3 [rad]', 'release-phase coefficient of tau^4, joint 1 [rad]', 'release-phase coefficient of tau^5, joint 1 [rad]', 'release-phase coefficient of tau^4, joint 2 [rad]', 'release-phase coefficient of tau^5, joint 2 [rad]', 'release-phase coefficient of tau^4, joint 3 [rad]', 'release-phase coefficient of tau^5, joint 3 [rad]', 'release time t_r [s]', 'flight time t_f = t_g - t_r [s]')
 CONSTRAINTS = ('release.tau1_max', 'release.tau1_min', 'release.tau2_max', 'release.tau2_min', 'release.tau3_max', 'release.tau3_min', 'release.q1_max', 'release.q1_min', 'release.q2_max', 'release.q2_min', 'release.q3_max', 'release.q3_min', 'release.qd1_max', 'release.qd1_min', 'release.qd2_max', 'release.qd2_min', 'release.qd3_max', 'release.qd3_min', 'release.bar_end1_floor', 'release.bar_end2_floor', 'intercept.tau1_max', 'intercept.tau1_min', 'intercept.tau2_max', 'intercept.tau2_min', 'intercept.tau3_max', 'intercept.tau3_min', 'intercept.q1_max', 'intercept.q1_min', 'intercept.q2_max', 'intercept.q2_min', 'intercept.q3_max', 'intercept.q3_min', 'intercept.qd1_max', 'intercept.qd1_min', 'intercept.qd2_max', 'intercept.qd2_min', 'intercept.qd3_max', 'intercept.qd3_min', 'intercept.bar_end1_floor', 'intercept.bar_end2_floor', 'intercept.hand_floor', 'event.release_parallel', 'event.catch')
@@ -2507,25 +2528,155 @@ def _build_effort_density():
 effort_density = _build_effort_density()
 
 
-def compile_c(directory, names=KERNELS, flags=("-O3",)):
+
+
+def compile_c(directory, names=KERNELS, flags=("-O3",), compiler=None):
     """Generate C for the kernels ``names`` with CasADi's code generator, compile it with the
-    system C compiler and return {name: casadi.external Function}.
+    system C compiler (``compiler``, default $CC or ``cc``) and return {name: casadi.external
+    Function}.
 
-    ``directory`` receives ``planar3r_regrasp_kernels.c`` and the shared library.
+    ``directory`` receives ``planar3r_regrasp_kernels.c`` and the shared library (a uniquely
+    named ``tmp_casadi_compiler_shell*.so``). The process's working directory is never changed
+    and every path is absolute, so concurrent calls (threads, processes, the same directory)
+    are safe: each one writes its C into a private folder, compiles it from there and moves it
+    into place atomically.
     """
-    import os
-
+    directory = os.path.abspath(os.fspath(directory))
     os.makedirs(directory, exist_ok=True)
     cname = "planar3r_regrasp_kernels.c"
     generator = ca.CodeGenerator(cname)
     for name in names:
         generator.add(globals()[name])
-    cwd = os.getcwd()
+    work = tempfile.mkdtemp(prefix=".compile_c-", dir=directory)
     try:
-        os.chdir(directory)
-        generator.generate()
-        importer = ca.Importer(cname, "shell", {"extra_suffixes": [".so"], "compiler": "cc",
-                                               "compiler_flags": list(flags)})
+        source = generator.generate(work + os.sep)
+        importer = ca.Importer(source, "shell", {
+            "directory": directory + os.sep, "extra_suffixes": [".so"],
+            "compiler": compiler or os.environ.get("CC") or "cc", "compiler_flags": list(flags)})
+        os.replace(source, os.path.join(directory, cname))
     finally:
-        os.chdir(cwd)
+        for leftover in os.listdir(work):
+            os.unlink(os.path.join(work, leftover))
+        os.rmdir(work)
     return {name: ca.external(name, importer) for name in names}
+
+
+class BufferEvaluator:
+    """One kernel evaluated on numpy arrays through ``casadi.Function.buffer()``.
+
+    ``f(*args)`` takes the kernel's arguments in its input order (``f.names``) with the numpy
+    backend's conventions: each argument's last axis is its size, leading axes are the batch;
+    the parameter argument may be left out or None (PARAMS' defaults). It returns float64
+    values of shape ``batch + LAYOUT[name][0]``, equal to the numpy kernel's (without its
+    domain check: call ``domain_margins`` or the numpy ``check_domain`` for that).
+
+    CasADi reads the arguments' memory and writes the result's directly (memoryviews, no DM
+    conversion): no copies when the arguments are C-contiguous float64 arrays, a copy of an
+    argument otherwise. Arguments given as one point (ndim 1) are passed once to every point of
+    the batch (``map``'s ``reduce_in``, no repetition); batched arguments must share one batch
+    shape, or are broadcast to it (a copy). A batch of N points runs ``function.map(N,
+    "serial")``; the mapped Functions (the last 8 batch sizes) and their buffers (one per
+    thread) are cached, so a repeated call costs a few microseconds plus the evaluation.
+
+    CasADi's result is column-major: a matrix-valued kernel's batch result is a transposed view
+    (``result.swapaxes(-1, -2)`` is C-contiguous); vector-valued results are C-contiguous.
+
+    ``function`` is a kernel of this module or a Function with the same name and signature,
+    such as the ``compile_c`` external of one (which runs compiled C through the same path).
+    """
+
+    CACHE = 8
+
+    def __init__(self, function):
+        if isinstance(function, str):
+            function = globals()[function]
+        self.function = function
+        self.name = function.name()
+        if self.name not in LAYOUT:
+            raise ValueError(f"{self.name!r} is not a kernel of this module; known: {', '.join(KERNELS)}")
+        self.shape, self.parameter = LAYOUT[self.name]
+        self._point = self.shape[::-1]  # one point's result in CasADi's column-major memory order
+        self.names = tuple(function.name_in())
+        self.sizes = tuple(function.nnz_in(i) for i in range(function.n_in()))
+        self._maps = OrderedDict()      # (count, shared arguments) -> mapped Function
+        self._lock = threading.Lock()
+        self._local = threading.local()  # per thread: key -> (buffer, evaluate)
+        if self.parameter is not None:
+            self._defaults = np.array(list(PARAMS.values()), dtype=float)
+
+    def _arguments(self, args):
+        if len(args) == len(self.names) - 1 and self.parameter == len(self.names) - 1:
+            args = tuple(args) + (None,)
+        if len(args) != len(self.names):
+            raise TypeError(f"{self.name}() takes the arguments {', '.join(self.names)} "
+                            f"({len(self.names)}), got {len(args)}")
+        arrays = []
+        for i, (name, size, a) in enumerate(zip(self.names, self.sizes, args)):
+            if a is None and i == self.parameter:
+                a = self._defaults
+            a = np.ascontiguousarray(a, dtype=float)  # no copy for C-contiguous float64
+            if a.ndim == 0 or a.shape[-1] != size:
+                raise ValueError(f"{self.name}: argument {name} must have last axis {size}, "
+                                 f"got shape {a.shape}")
+            arrays.append(a)
+        return arrays
+
+    def _buffer(self, key, make):
+        """The calling thread's (buffer, evaluate) of the Function ``make()`` for ``key``."""
+        cache = getattr(self._local, "buffers", None)
+        if cache is None:
+            cache = self._local.buffers = OrderedDict()
+        if key in cache:
+            cache.move_to_end(key)
+            return cache[key]
+        entry = cache[key] = make().buffer()
+        if len(cache) > self.CACHE:
+            cache.popitem(last=False)
+        return entry
+
+    def _mapped(self, count, shared):
+        with self._lock:
+            key = (count, shared)
+            if key not in self._maps:
+                self._maps[key] = self.function.map(f"{self.name}_map{count}", "serial", count,
+                                                    list(shared), [])
+                if len(self._maps) > self.CACHE:
+                    self._maps.popitem(last=False)
+            else:
+                self._maps.move_to_end(key)
+            return self._maps[key]
+
+    def __call__(self, *args):
+        arrays = self._arguments(args)
+        batched = [i for i, a in enumerate(arrays) if a.ndim > 1]
+        if not batched:  # one point: the Function itself
+            memory = np.empty(self._point)
+            if memory.size:
+                buf, evaluate = self._buffer(None, lambda: self.function)
+                self._evaluate(buf, evaluate, arrays, memory)
+            return memory.T
+        batch = np.broadcast_shapes(*(arrays[i].shape[:-1] for i in batched))
+        for i in batched:
+            if arrays[i].shape[:-1] != batch:
+                arrays[i] = np.ascontiguousarray(np.broadcast_to(arrays[i], batch + arrays[i].shape[-1:]))
+        count = math.prod(batch)
+        memory = np.empty(batch + self._point)
+        if count and memory.size:
+            shared = tuple(i for i in range(len(arrays)) if i not in batched)
+            buf, evaluate = self._buffer((count, shared), lambda: self._mapped(count, shared))
+            self._evaluate(buf, evaluate, arrays, memory)
+        return memory.swapaxes(-1, -2) if len(self.shape) == 2 else memory
+
+    @staticmethod
+    def _evaluate(buf, evaluate, arrays, memory):
+        for i, a in enumerate(arrays):
+            buf.set_arg(i, memoryview(a.reshape(-1)))
+        buf.set_res(0, memoryview(memory.reshape(-1)))
+        evaluate()
+
+
+def evaluator(kernel):
+    """``BufferEvaluator(kernel)``: ``kernel`` is a name in KERNELS or a Function of the same
+    name and signature (e.g. from ``compile_c``). ``evaluator("psi")(...)`` takes what the numpy
+    kernel of that name takes and returns the same values."""
+    return BufferEvaluator(kernel)
