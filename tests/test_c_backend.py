@@ -93,6 +93,45 @@ def _close(a, b, what, tol=RTOL, per_point=False, noise=0.0):
         pytest.fail(f"{what}: at {i} C {a[i]!r}, numpy {b[i]!r}")
 
 
+class _UlpNumpy:
+    """numpy whose sin, cos, tan and arctan2 results are moved by 4 ulp with random signs:
+    glibc's libmvec (the C batch loops) documents at most 4 ulp for these, libm (numpy) < 1.
+    Near a chart pole a kernel can cancel two such values (ρ cos 2v + ρ ≈ 2ρ cos²v at
+    v → ±π/2): a 1-ulp difference of cos(2v) then moves the result by ~1 %, and the exact
+    value (40 digits) differs from numpy's by as much as from C's."""
+
+    def __init__(self, rng):
+        self._rng = rng
+
+    def __getattr__(self, name):
+        return getattr(np, name)
+
+    def _moved(self, value):
+        return value * (1 + 4 * 2.0 ** -52 * self._rng.choice((-1, 1), np.shape(value)))
+
+    def sin(self, a):
+        return self._moved(np.sin(a))
+
+    def cos(self, a):
+        return self._moved(np.cos(a))
+
+    def tan(self, a):
+        return self._moved(np.tan(a))
+
+    def arctan2(self, a, b):
+        return self._moved(np.arctan2(a, b))
+
+
+def _function_value_sensitivity(nk, fn, args, kw, expected, rng, draws=3):
+    """Largest change of the numpy kernel when its transcendental values move by 4 ulp."""
+    real = nk.np
+    try:
+        nk.np = _UlpNumpy(rng)
+        return np.max([np.abs(fn(*args, **kw) - expected) for _ in range(draws)], axis=0)
+    finally:
+        nk.np = real
+
+
 def _arguments(name, kernel, rng, n, near=False):
     args = []
     for a in kernel.args:
@@ -129,10 +168,11 @@ def test_every_kernel_agrees_with_numpy_on_random_and_near_singular_states(name,
         for near in (False, True):
             args = _arguments(name, k, rng, 777, near)  # not a multiple of the C block
             expected = fn(*args, **_kw(k))
-            noise = 0.0
-            if near:  # the numpy kernel's own sensitivity: its change under a 1-ulp change of the state
+            # the numpy kernel's own sensitivity to libmvec's ulps (deep brackets cancel too)
+            noise = _function_value_sensitivity(nk, fn, args, _kw(k), expected, rng)
+            if near:  # ... and its change under a 1-ulp change of the state
                 nudged = [a * (1 + 2.0 ** -52 * rng.choice((-1, 1), a.shape)) for a in args]
-                noise = 4 * np.abs(fn(*nudged, **_kw(k)) - expected)
+                noise = noise + 4 * np.abs(fn(*nudged, **_kw(k)) - expected)
             _close(fc(*args, **_kw(k), threads=1), expected, f"{name}.{k.name} near={near}",
                    per_point=near, noise=np.nan_to_num(noise))
         if k.parameter is not None and nk.PARAMS:

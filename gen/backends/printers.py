@@ -87,10 +87,14 @@ class CExprPrinter(C99CodePrinter):
             n = int(e)
             prod = b if abs(n) == 1 else "(" + "*".join([b] * abs(n)) + ")"
             return prod if n > 0 else f"1.0/{prod}"
-        if e == sympy.Rational(1, 2):
-            return f"sqrt({self._print(base)})"
-        if e == sympy.Rational(-1, 2):
-            return f"1.0/sqrt({self._print(base)})"
+        if e.is_Rational and e.q == 2 and abs(e.p) <= 9:
+            # b**(k/2) as sqrt(b) times an integer power: pow() has no SIMD variant, and one
+            # pow call keeps GCC from vectorising the whole block loop; sqrt is a vector
+            # instruction (and GCC merges it with a sqrt(b) the kernel already computes)
+            root = f"sqrt({self._print(base)})"
+            k = abs(int(e.p)) // 2
+            prod = root if k == 0 else "(" + "*".join([b] * k + [root]) + ")"
+            return prod if e > 0 else f"1.0/{prod}"
         return f"pow({self._print(base)}, {self._print(sympy.Float(float(e), 17))})"
 
     def _print_sinc(self, expr):
