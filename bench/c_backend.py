@@ -1,12 +1,29 @@
-"""Compiled C backend benchmark, one command:
+"""Compiled C backend benchmark against every baseline, one command:
 
-    python bench/c_backend.py [--sizes 100000,1000000] [--repeat 5] [--out bench/out]
+    python bench/c_backend.py [--sizes 100000,1000000] [--repeat 5] [--textbook-points 10000]
+                              [--out bench/out]
 
-sphere_on_sphere vector_fields and extended_fields, harmonic_on_plane vector_fields: the numpy
-backend, plain ``sympy.lambdify`` and ``lambdify(cse=True)`` of the same expression matrix,
-the C backend at 1 and 2 threads, and the memory-traffic floor (``np.copyto`` of the same
-bytes in and out). Medians of ``--repeat`` calls after one warm-up; ratios are within one run.
-Generation (numpy + c) goes to a temporary folder; the library to a temporary cache.
+For sphere_on_sphere ``vector_fields`` and ``extended_fields`` and harmonic_on_plane
+``vector_fields``, on the same (N, n) state buffer:
+
+* ``numpy``: the generated numpy kernel (``check=False``);
+* ``lambdify``: plain ``sympy.lambdify`` of nhgen's expression matrix (definitions
+  substituted), no cse; ``lambdify_cse``: the same with ``cse=True``;
+* ``textbook``: Montana's equations derived in plain sympy by the textbook formulas
+  (bench/textbook.py, no simplification, nothing from gen/), lambdified. It is far too slow
+  to run on 10^5-10^6 states, so it is timed on the first ``--textbook-points`` states of the
+  same buffer and its time scaled by N / points (at 10^4 points its numpy temporaries stay
+  in cache: the scaling favours the baseline);
+* ``c_1thread`` / ``c_2threads``: the C backend (``--backend c``);
+* ``casadi_map_c``: CasADi's C of ``f.map(N, "serial")`` (parameters passed once), compiled
+  with ``cc -O3 -march=native`` and called through ``Function.buffer()`` (no copies);
+  ``casadi_compile_c``: the CasADi module's documented path, ``evaluator(compile_c(...))``;
+* ``copy_floor``: ``np.copyto`` of as many bytes as x plus the output (memory traffic).
+
+Every method is checked against the numpy kernel before it is timed (relative 1e-12).
+Medians of ``--repeat`` calls after a warm-up; ratios are within one run. Generation
+(numpy, c, casadi) goes to a temporary folder, libraries to a temporary cache. The 1-min
+load average is recorded before and after every row.
 """
 
 from __future__ import annotations
@@ -25,9 +42,12 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
 
+import casadi as ca  # noqa: E402
 import sympy  # noqa: E402
 
+import textbook  # noqa: E402
 from gen.emit import write_tree_atomic  # noqa: E402
 from gen.pipeline import generate  # noqa: E402
 from gen.runtime import load_kernels  # noqa: E402
@@ -54,18 +74,70 @@ def lambdified(kernel, params, cse):
     for s, d in reversed(kernel.definitions):
         expr = expr.subs(s, d)
     args = list(kernel.state.symbols) + (list(kernel.parameter.symbols) if kernel.parameter else [])
-    f = sympy.lambdify(args, list(expr), "numpy", cse=cse)  # a list: entries may be scalars
+    return _columns_call(sympy.lambdify(args, list(expr), "numpy", cse=cse), params, tuple(kernel.shape))
+
+
+def _columns_call(f, params, shape):
+    """fn(x) → (N, *shape) from a lambdified list of row-major entries of x's columns."""
     pv = list(params.values())
-    shape = tuple(kernel.shape)
 
     def call(x):
         out = np.empty((x.shape[0],) + shape)
         flat = out.reshape(x.shape[0], -1)
         cols = [x[:, i] for i in range(x.shape[1])]
-        for i, e in enumerate(f(*cols, *pv)):  # row-major entries, arrays or constants
+        for i, e in enumerate(f(*cols, *pv)):  # arrays or constants
             flat[:, i] = e
         return out
 
+    return call
+
+
+# The textbook user's extended system is out of reach: for sphere_on_sphere the first bracket
+# [g1,g2] of the textbook G alone has 6.2 million operations (130 s to derive, 200 s to
+# count, on a loaded machine), and extended_fields needs two brackets of it.
+TEXTBOOK_KERNELS = ("vector_fields",)
+
+
+def textbook_call(name, kname):
+    """The textbook user's lambdified G: (fn, shape, count_ops, derive s, lambdify s), or None."""
+    if kname not in TEXTBOOK_KERNELS:
+        return None
+    t0 = time.perf_counter()
+    states, params, G = textbook.system(name)
+    derive = time.perf_counter() - t0
+    ops = sum(sympy.count_ops(e) for e in G)
+    t0 = time.perf_counter()
+    f = sympy.lambdify(states + params, list(G), "numpy")
+    return f, G.shape, ops, derive, time.perf_counter() - t0
+
+
+def casadi_map_c(function, parameter, n, build, tag):
+    """CasADi C of ``function.map(n, "serial")`` (parameter passed once), cc -O3 -march=native,
+    called through Function.buffer() on the caller's buffers: fn(x) → (N, rows, cols) view."""
+    shared = [] if parameter is None else [parameter]
+    mapped = function.map(f"{tag}_map", "serial", n, shared, [])
+    folder = build / f"{tag}_{n}"
+    folder.mkdir(parents=True, exist_ok=True)
+    generator = ca.CodeGenerator(f"{tag}_map.c")
+    generator.add(mapped)
+    source = generator.generate(str(folder) + os.sep)
+    importer = ca.Importer(source, "shell", {"directory": str(folder) + os.sep, "extra_suffixes": [".so"],
+                                             "compiler": os.environ.get("CC") or "cc",
+                                             "compiler_flags": ["-O3", "-march=native"]})
+    ext = ca.external(f"{tag}_map", importer)
+    buf, evaluate = ext.buffer()
+    rows, cols = function.size_out(0)
+    p = np.array([], dtype=float)
+
+    def call(x, params):
+        out = np.empty((x.shape[0], cols, rows))
+        buf.set_arg(0, memoryview(x.reshape(-1)))
+        buf.set_arg(1, memoryview(params))
+        buf.set_res(0, memoryview(out.reshape(-1)))
+        evaluate()
+        return out.transpose(0, 2, 1)
+
+    call.keep = (ext, importer, buf, evaluate, p)
     return call
 
 
@@ -76,67 +148,131 @@ def machine():
         except OSError:
             return ""
     model = next((l.split(":", 1)[1].strip() for l in run(["lscpu"]).splitlines() if l.startswith("Model name")), "?")
-    return {"cpu": model, "nproc": os.cpu_count(), "gcc": run(["gcc", "--version"]).splitlines()[0],
-            "loadavg_start": os.getloadavg()}
+    return {"date": time.strftime("%Y-%m-%d %H:%M"), "cpu": model, "nproc": os.cpu_count(),
+            "gcc": run(["gcc", "--version"]).splitlines()[0], "uptime_start": run(["uptime"]).strip(),
+            "top_start": "\n".join(run(["top", "-b", "-n", "1", "-w", "120"]).splitlines()[:15])}
+
+
+METHODS = ("numpy", "lambdify", "lambdify_cse", "textbook", "c_1thread", "c_2threads", "casadi_map_c",
+           "casadi_compile_c", "copy_floor")
+
+
+def _ms(seconds):
+    return "—" if seconds is None else f"{seconds * 1e3:.3g}"
+
+
+def _ratio(a, b, fmt):
+    return "—" if a is None else format(a / b, fmt) + "×"
+
+
+def table(rows):
+    """Markdown: times in ms, then the ratios the targets are stated in."""
+    head = ("| example / kernel | N | " + " | ".join(METHODS) + " | C1 ÷ lambdify | ÷ cse | ÷ textbook "
+            "| ÷ numpy | C1 / floor | 2 thr ÷ 1 | casadi_map_c ÷ C1 | load |")
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in rows:
+        t = r["seconds"]
+        cells = [_ms(t[m]) for m in METHODS]
+        lines.append(f"| {r['example']} {r['kernel']} | {r['N']:.0e} | " + " | ".join(cells)
+                     + f" | {t['lambdify'] / t['c_1thread']:.1f}× | {t['lambdify_cse'] / t['c_1thread']:.1f}×"
+                     f" | {_ratio(t['textbook'], t['c_1thread'], '.0f')} | {t['numpy'] / t['c_1thread']:.1f}×"
+                     f" | {t['c_1thread'] / t['copy_floor']:.2f} | {t['c_1thread'] / t['c_2threads']:.2f}×"
+                     f" | {t['casadi_map_c'] / t['c_1thread']:.1f} | {r['load'][0]:.1f}–{r['load'][1]:.1f} |")
+    return "\n".join(lines)
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", default="100000,1000000")
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--textbook-points", type=int, default=10_000)
     ap.add_argument("--out", default=str(ROOT / "bench" / "out"))
+    ap.add_argument("--cases", default=",".join(f"{e}.{k}" for e, k in CASES),
+                    help="comma-separated example.kernel (default: all three)")
     args = ap.parse_args()
+    cases = [tuple(c.split(".")) for c in args.cases.split(",") if c]
     sizes = [int(float(s)) for s in args.sizes.split(",")]
     info = machine()
-    print(info, flush=True)
+    print(info["uptime_start"], flush=True)
     tmp = Path(tempfile.mkdtemp(prefix="nhgen-cbench-"))
     os.environ["XDG_CACHE_HOME"] = str(tmp / "cache")
-    mods = {}
-    for name in sorted({c[0] for c in CASES}):
-        result = generate(ROOT / "examples" / f"{name}.yaml", ("numpy", "c"))
+    mods, setup = {}, {}
+    for name in sorted({c[0] for c in cases}):
+        result = generate(ROOT / "examples" / f"{name}.yaml", ("numpy", "c", "casadi"))
         write_tree_atomic(tmp / name, result.files)
-        mods[name] = (result.module, load_kernels(tmp / name, "numpy"), load_kernels(tmp / name, "c"))
+        mods[name] = (result.module, load_kernels(tmp / name, "numpy"), load_kernels(tmp / name, "c"),
+                      load_kernels(tmp / name, "casadi"))
     rows = []
-    for name, kname in CASES:
-        module, nk, ck = mods[name]
+    for name, kname in cases:
+        module, nk, ck, cas = mods[name]
         kernel = module.kernel(kname)
-        if kernel.select is not None:  # lambdify the selected columns' expressions
-            kernel = module.kernel(kname)
         plain, cse = lambdified(kernel, nk.PARAMS, False), lambdified(kernel, nk.PARAMS, True)
+        tb = textbook_call(name, kname)
+        textbook_fn = None
+        if tb is not None:
+            tb_f, tb_shape, tb_ops, tb_derive, tb_lambdify = tb
+            textbook_fn = _columns_call(tb_f, nk.PARAMS, tuple(tb_shape))
+            setup[f"{name}.{kname}"] = {"textbook_count_ops": tb_ops, "textbook_derive_s": tb_derive,
+                                        "textbook_lambdify_s": tb_lambdify}
+            print(f"{name} {kname}: textbook G {tb_ops} operations (derived in {tb_derive:.1f} s, lambdified in "
+                  f"{tb_lambdify:.1f} s)", flush=True)
+        f_cas = getattr(cas, kname)
+        parameter = cas.LAYOUT[kname][1]
+        p_vec = np.array(list(nk.PARAMS.values()), dtype=float)
+        ext = cas.evaluator(cas.compile_c(tmp / "casadi" / name, (kname,), ("-O3", "-march=native"))[kname])
         for n in sizes:
             rng = np.random.default_rng(0)
             x = np.stack([rng.uniform(lo, hi, n) for lo, hi in RANGE[name]], axis=-1)
             ref = getattr(nk, kname)(x, check=False)
-            out_bytes = np.empty_like(ref)
             src = np.empty(ref.size + x.size)
             dst = np.empty_like(src)
+            k_tb = min(n, args.textbook_points)
+            x_tb = x[:k_tb]
+            mapped = casadi_map_c(f_cas, parameter, n, tmp / "casadi_map", f"{name}_{kname}")
             methods = {
                 "numpy": lambda: getattr(nk, kname)(x, check=False),
                 "lambdify": lambda: plain(x),
                 "lambdify_cse": lambda: cse(x),
+                "textbook": (lambda: textbook_fn(x_tb)) if textbook_fn else None,
                 "c_1thread": lambda: getattr(ck, kname)(x, check=False, threads=1),
                 "c_2threads": lambda: getattr(ck, kname)(x, check=False, threads=2),
+                "casadi_map_c": lambda: mapped(x, p_vec),
+                "casadi_compile_c": lambda: ext(x),
                 "copy_floor": lambda: np.copyto(dst, src),
             }
-            for m in ("lambdify", "lambdify_cse", "c_1thread", "c_2threads"):
-                got = methods[m]()
-                err = np.max(np.abs(got - ref) / np.maximum(1, np.abs(ref)))
-                assert err < 1e-12, (name, kname, m, err)
-            row = {"example": name, "kernel": kname, "N": n}
+            errors = {}
+            methods = {m: fn for m, fn in methods.items() if fn is not None}
+            for m in methods:
+                if m == "copy_floor":
+                    continue
+                got, want = methods[m](), (ref[:k_tb] if m == "textbook" else ref)
+                errors[m] = float(np.max(np.abs(got - want) / np.maximum(1, np.abs(want))))
+                assert errors[m] < 1e-12, (name, kname, m, errors[m])
+            load0 = os.getloadavg()[0]
+            seconds = {}
             for m, fn in methods.items():
-                row[m] = median_time(fn, args.repeat if m not in ("lambdify", "lambdify_cse") or n < 10**6 else 3)
-            row["loadavg"] = os.getloadavg()[0]
+                if m == "textbook":  # seconds per call: the check call above was the warm-up
+                    t0 = time.perf_counter()
+                    fn()
+                    seconds[m] = (time.perf_counter() - t0) * n / k_tb  # per state at k_tb points, × N
+                    continue
+                seconds[m] = median_time(fn, 3 if m.startswith("lambdify") and n >= 10**6 else args.repeat)
+            seconds.setdefault("textbook", None)
+            row = {"example": name, "kernel": kname, "N": n, "seconds": seconds, "max_rel_error": errors,
+                   "textbook_points": k_tb, "load": (load0, os.getloadavg()[0])}
             rows.append(row)
-            t = row
-            print(f"{name:18} {kname:16} N={n:>8}  numpy {t['numpy']*1e3:8.2f} ms  lambdify {t['lambdify']*1e3:8.2f}"
-                  f"  lambdify_cse {t['lambdify_cse']*1e3:8.2f}  C1 {t['c_1thread']*1e3:7.2f}  C2 {t['c_2threads']*1e3:7.2f}"
-                  f"  floor {t['copy_floor']*1e3:6.2f} ms | C1 vs lambdify {t['lambdify']/t['c_1thread']:6.1f}x,"
-                  f" vs cse {t['lambdify_cse']/t['c_1thread']:5.1f}x, vs numpy {t['numpy']/t['c_1thread']:5.1f}x,"
-                  f" 2 thr/1 {t['c_1thread']/t['c_2threads']:4.2f}x, C1/floor {t['c_1thread']/t['copy_floor']:4.1f}"
-                  f"  (load {row['loadavg']:.2f})", flush=True)
-    info["loadavg_end"] = os.getloadavg()
+            t = seconds
+            print(f"{name:18} {kname:16} N={n:>8}  " + "  ".join(f"{m} {_ms(t[m])}" for m in METHODS)
+                  + f" ms | C1 vs lambdify {t['lambdify'] / t['c_1thread']:.1f}x, cse {t['lambdify_cse'] / t['c_1thread']:.1f}x,"
+                  f" textbook {_ratio(t['textbook'], t['c_1thread'], '.0f')}, numpy {t['numpy'] / t['c_1thread']:.1f}x,"
+                  f" C1/floor {t['c_1thread'] / t['copy_floor']:.2f}, 2thr/1 {t['c_1thread'] / t['c_2threads']:.2f}x"
+                  f" (load {row['load'][0]:.2f}-{row['load'][1]:.2f})", flush=True)
+    info["uptime_end"] = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+    print(info["uptime_end"])
+    print(table(rows))
     Path(args.out).mkdir(parents=True, exist_ok=True)
-    (Path(args.out) / "c_backend.json").write_text(json.dumps({"machine": info, "rows": rows}, indent=2))
+    (Path(args.out) / "c_backend.json").write_text(json.dumps({"machine": info, "setup": setup, "rows": rows},
+                                                              indent=2))
 
 
 if __name__ == "__main__":
