@@ -12,12 +12,54 @@ import sympy
 OPS_LIMIT = 150
 
 
+MEMO_SIZE = 4096  # tidied expressions kept per process (one spec needs a few hundred)
+
+_memo: dict = {}  # canonical expression → (tidied expression, its symbols in name order)
+
+
 def tidy(expr: sympy.Expr) -> sympy.Expr:
-    """trigsimp + cancel ``expr`` when it is small; return it unchanged otherwise."""
+    """trigsimp + cancel ``expr`` when it is small; return it unchanged otherwise.
+
+    Results are memoised up to a renaming of the symbols that keeps their name order: the
+    four fingers of a grasp, or a finger and an object of the same kind, give the same
+    expressions in different coordinates (``u_a`` / ``u_b``, ``r_f`` / ``r_o``), and sympy's
+    canonical orderings compare symbols by name only, so the renamed result is the one
+    tidying the renamed expression gives. Renaming is exact, so a hit is always correct.
+    """
     expr = sympy.sympify(expr)
-    if expr.is_Number or sympy.count_ops(expr) > OPS_LIMIT:
+    if expr.is_Number:
+        return expr
+    key, symbols = _canonical(expr)
+    if key is None:
+        return _tidy(expr)
+    hit = _memo.get(key)
+    if hit is not None:
+        result, first = hit
+        return result if first == symbols else result.xreplace(dict(zip(first, symbols)))
+    result = _tidy(expr)
+    if len(_memo) >= MEMO_SIZE:
+        _memo.clear()
+    _memo[key] = (result, symbols)
+    return result
+
+
+def _tidy(expr: sympy.Expr) -> sympy.Expr:
+    if sympy.count_ops(expr) > OPS_LIMIT:
         return expr
     return sympy.factor_terms(sympy.trigsimp(sympy.cancel(expr)))
+
+
+def _canonical(expr: sympy.Expr):
+    """``(key, symbols)``: ``expr`` with its k free symbols, sorted by name, renamed to fixed
+    placeholders ``_tidy_0 … _tidy_{k-1}`` (same assumptions), and those symbols. ``(None, ())``
+    when two symbols share a name (their order would not be decided by name)."""
+    symbols = tuple(sorted(expr.free_symbols, key=lambda s: s.name))
+    names = [s.name for s in symbols]
+    if len(set(names)) != len(names) or not all(isinstance(s, sympy.Symbol) and not isinstance(s, sympy.Dummy)
+                                                for s in symbols):
+        return None, ()
+    placeholders = {s: sympy.Symbol(f"_tidy_{i}", **s.assumptions0) for i, s in enumerate(symbols)}
+    return expr.xreplace(placeholders), symbols
 
 
 def tidy_matrix(m: sympy.Matrix) -> sympy.Matrix:
