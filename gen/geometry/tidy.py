@@ -2,7 +2,8 @@
 
 ``sympy.simplify`` on large expressions is slow and unpredictable, so nothing here calls it.
 Expressions above ``OPS_LIMIT`` operations are returned unchanged: the emitter's CSE deals
-with their size.
+with their size. So are those that ``cancel`` blows up past ``OPS_LIMIT`` and more than
+``GROWTH_LIMIT`` times their size, where ``trigsimp`` would be slow and gain nothing.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 import sympy
 
 OPS_LIMIT = 150
+GROWTH_LIMIT = 2  # trigsimp is skipped when ``cancel`` more than doubles an expression past OPS_LIMIT
 
 
 MEMO_SIZE = 4096  # tidied expressions kept per process (one spec needs a few hundred)
@@ -44,9 +46,16 @@ def tidy(expr: sympy.Expr) -> sympy.Expr:
 
 
 def _tidy(expr: sympy.Expr) -> sympy.Expr:
-    if sympy.count_ops(expr) > OPS_LIMIT:
+    ops = sympy.count_ops(expr)
+    if ops > OPS_LIMIT:
         return expr
-    return sympy.factor_terms(sympy.trigsimp(sympy.cancel(expr)))
+    cancelled = sympy.cancel(expr)
+    if sympy.count_ops(cancelled) > max(OPS_LIMIT, GROWTH_LIMIT * ops):
+        # Expanding into one fraction blew the expression up (an ellipsoid's curvature:
+        # 141 → 893 operations); trigsimp on that costs seconds and does not give back
+        # anything smaller, so the expression is left as it is, like a large one.
+        return expr
+    return sympy.factor_terms(sympy.trigsimp(cancelled))
 
 
 def _canonical(expr: sympy.Expr):

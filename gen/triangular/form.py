@@ -26,6 +26,7 @@ import sympy
 
 from ..geometry.tidy import tidy
 from ..symbols import symbol
+from .obstruction import chart_obstruction
 
 
 class NotTriangular(ValueError):
@@ -76,27 +77,42 @@ def triangular_form(system) -> TriangularForm:
 
 def _triangular(system, swap: bool) -> TriangularForm:
     """Try z = (a, b, ψ, x, y) with (a, b) the object's chart coordinates, or swapped (the
-    sphere's latitude chart has its symmetry axis along the second coordinate)."""
+    sphere's latitude chart has its symmetry axis along the second coordinate).
+
+    The entries of G̃ are simplified one at a time, in the order the checks read them, so a
+    failing check does not pay for the rows after it; a chart that the numeric test of
+    :func:`chart_obstruction` rules out is not simplified at all."""
     x_f, y_f, a_o, b_o, psi = system.states
     u, v = (b_o, a_o) if swap else (a_o, b_o)
     G = system.fields
     rows = [3, 2] if swap else [2, 3]
-    G_o = G.extract(rows, [0, 1])
-    L = sympy.Matrix([[G_o[1, 1], -G_o[0, 1]], [-G_o[1, 0], G_o[0, 0]]]) / tidy(G_o.det())
-    L = L.applyfunc(tidy)
     order = rows + [4, 0, 1]  # z = (u, v, ψ, x, y) from (x_f, y_f, a_o, b_o, psi)
-    Gt = (G * L).applyfunc(lambda e: tidy(sympy.trigsimp(sympy.cancel(e))))
-    Gt = Gt.extract(order, [0, 1])
     z = (u, v, psi, x_f, y_f)
-    if Gt[0, :] != sympy.Matrix([[1, 0]]) or Gt[1, :] != sympy.Matrix([[0, 1]]):
+    G_o = G.extract(rows, [0, 1])
+    adjugate = sympy.Matrix([[G_o[1, 1], -G_o[0, 1]], [-G_o[1, 0], G_o[0, 0]]])
+    obstruction = chart_obstruction(system, (G * adjugate / G_o.det()).extract(order, [0, 1]), z)
+    if obstruction is not None:
+        raise NotTriangular(obstruction)
+    L = adjugate / tidy(G_o.det())
+    L = L.applyfunc(tidy)
+    P = (G * L).extract(order, [0, 1])
+    tidied = {}
+
+    def gt(i, j):
+        if (i, j) not in tidied:
+            tidied[i, j] = tidy(sympy.trigsimp(sympy.cancel(P[i, j])))
+        return tidied[i, j]
+
+    if [gt(0, 0), gt(0, 1)] != [1, 0] or [gt(1, 0), gt(1, 1)] != [0, 1]:
         raise NotTriangular("the object coordinates are not the transformed inputs")
-    sigma = Gt[2, 0]
-    if Gt[2, 1] != 0 or not _depends_only_on(sigma, (v,), system):
-        raise NotTriangular(f"ψ̇ is not σ(v) w_1 (got {Gt[2, 0]}, {Gt[2, 1]})")
+    sigma = gt(2, 0)
+    if gt(2, 1) != 0 or not _depends_only_on(sigma, (v,), system):
+        raise NotTriangular(f"ψ̇ is not σ(v) w_1 (got {gt(2, 0)}, {gt(2, 1)})")
     for row in (3, 4):
         for col in (0, 1):
-            if not _depends_only_on(Gt[row, col], (v, psi), system):
-                raise NotTriangular(f"the {z[row]} row depends on more than (v, ψ): {Gt[row, col]}")
+            if not _depends_only_on(gt(row, col), (v, psi), system):
+                raise NotTriangular(f"the {z[row]} row depends on more than (v, ψ): {gt(row, col)}")
+    Gt = sympy.Matrix(5, 2, [gt(i, j) for i in range(5) for j in range(2)])
     lam, t = symbol("lam"), symbol("t")
     a = Gt[3:5, 0]
     for entry in a:
