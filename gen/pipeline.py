@@ -14,6 +14,7 @@ from .assemble import system_module
 from .contact import build_system
 from .backends import BACKENDS, DEFAULT_BACKENDS
 from .emit import render_files
+from .emit.render import module_bodies
 from .ir import KernelModule, ModuleMetadata, NameClash, TriangularInfo
 from .kinds import kind_of
 from .fingerprint import dependencies
@@ -180,10 +181,13 @@ def generate(spec_path, backends=DEFAULT_BACKENDS, progress=None, force=False) -
     spec = load_spec(spec_path)
     module, notes = build_module(spec, progress, force)
     files = {}
+    bodies = None
     for backend in backends:
         say(f"rendering {', '.join(o for _, o in BACKENDS[backend].outputs(module.name))}")
         try:
-            files.update(render_files(module, backend))
+            if bodies is None:
+                bodies = module_bodies(module)  # one CSE per kernel, printed by every backend
+            files.update(render_files(module, backend, bodies))
         except NameClash as clash:
             raise _located_clash(spec, clash) from None
     files["manifest.json"] = manifest(module, backends, files)

@@ -92,7 +92,16 @@ def _arg_context(a):
             "parameter": a.role == PARAMETER}
 
 
-def _kernel_context(kernel, pool, printer):
+def module_bodies(module: KernelModule):
+    """``(pool, bodies)``: the constant pool and each kernel's CSE'd body (name → KernelBody;
+    kernels that select columns of another have none). Backend-independent, so one
+    generation computes them once and every backend prints them."""
+    pool = ConstantPool()
+    bodies = {k.name: kernel_body(k, pool) for k in module.kernels if k.select is None}
+    return pool, bodies
+
+
+def _kernel_context(kernel, bodies, printer):
     """What the templates see of one kernel; flags come from the IR (roles, checks_domain)."""
     state, parameter = kernel.state, kernel.parameter
     common = {
@@ -110,7 +119,7 @@ def _kernel_context(kernel, pool, printer):
     }
     if kernel.select is not None:
         return {**common, "select": {"source": kernel.select[0], "columns": list(kernel.select[1])}}
-    body = kernel_body(kernel, pool)
+    body = bodies[kernel.name]
     used = set()
     for _, e in body.temporaries:
         used |= e.free_symbols
@@ -161,17 +170,18 @@ def _backend(backend) -> Backend:
         raise ValueError(f"unknown backend {backend!r}; known: {', '.join(BACKENDS)}") from None
 
 
-def render_files(module: KernelModule, backend) -> dict[str, str]:
-    """``{file name: text}`` of ``module`` for ``backend`` (a name or a Backend); deterministic."""
+def render_files(module: KernelModule, backend, bodies=None) -> dict[str, str]:
+    """``{file name: text}`` of ``module`` for ``backend`` (a name or a Backend); deterministic.
+    ``bodies``: :func:`module_bodies` of ``module`` when the caller renders several backends."""
     backend = _backend(backend)
     printer = backend.printer()
-    pool = ConstantPool()
-    kernels = [_kernel_context(k, pool, printer) for k in module.kernels]
+    pool, bodies = bodies if bodies is not None else module_bodies(module)
+    kernels = [_kernel_context(k, bodies, printer) for k in module.kernels]
     uses = {}
     for other in backend.uses:  # backends whose templates this one includes (c includes numpy)
-        other_printer, other_pool = _backend(other).printer(), ConstantPool()
-        uses[other] = {"kernels": [_kernel_context(k, other_pool, other_printer) for k in module.kernels],
-                       "constants": other_pool.items(), "options": _backend(other).options}
+        other_printer = _backend(other).printer()
+        uses[other] = {"kernels": [_kernel_context(k, bodies, other_printer) for k in module.kernels],
+                       "constants": pool.items(), "options": _backend(other).options}
     literals = {
         "state": repr(tuple(module.state)),
         "inputs": repr(tuple(module.inputs)),

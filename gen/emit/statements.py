@@ -47,33 +47,42 @@ def _is_folded_constant(e: sympy.Expr) -> bool:
             and not isinstance(e, sympy.NumberSymbol) and e.is_real is not False)
 
 
-def hoist_constants(expr: sympy.Expr, pool: ConstantPool) -> sympy.Expr:
-    """Replace every maximal symbol-free, non-rational subexpression by a pool constant."""
-    if _is_folded_constant(expr):
-        return pool.symbol_for(expr)
-    if isinstance(expr, sympy.NumberSymbol):
-        return pool.symbol_for(expr)
-    if not expr.args or not expr.free_symbols:
-        return expr
-    if isinstance(expr, sympy.Pow) and expr.exp.is_Rational:
-        return expr.func(hoist_constants(expr.base, pool), expr.exp)
-    return expr.func(*[hoist_constants(a, pool) for a in expr.args])
+def hoist_constants(expr: sympy.Expr, pool: ConstantPool, memo: dict | None = None) -> sympy.Expr:
+    """Replace every maximal symbol-free, non-rational subexpression by a pool constant.
+
+    ``memo`` (subexpression → result, or None) lets a repeated subtree be rebuilt once; the
+    pool numbers constants by first appearance either way."""
+    hit = memo.get(expr) if memo is not None else None
+    if hit is not None:
+        return hit
+    if _is_folded_constant(expr) or isinstance(expr, sympy.NumberSymbol):
+        out = pool.symbol_for(expr)
+    elif not expr.args or not expr.free_symbols:
+        out = expr
+    elif isinstance(expr, sympy.Pow) and expr.exp.is_Rational:
+        out = expr.func(hoist_constants(expr.base, pool, memo), expr.exp)
+    else:
+        out = expr.func(*[hoist_constants(a, pool, memo) for a in expr.args])
+    if memo is not None:
+        memo[expr] = out
+    return out
 
 
 def _dependency_order(statements):
     """Stable topological order: each statement after the statements whose names it uses."""
-    pending = list(statements)
     defined = {name for name, _ in statements}
+    pending = [(statement, statement[1].free_symbols & defined) for statement in statements]
     done: set = set()
     ordered = []
     while pending:
-        for i, (name, expr) in enumerate(pending):
-            if not (expr.free_symbols & defined) - done:
-                ordered.append(pending.pop(i))
-                done.add(name)
+        for i, (statement, needs) in enumerate(pending):
+            if not needs - done:
+                ordered.append(statement)
+                done.add(statement[0])
+                del pending[i]
                 break
         else:  # pragma: no cover - definitions form a DAG, so this cannot happen
-            raise ValueError("cyclic kernel definitions: " + ", ".join(str(n) for n, _ in pending))
+            raise ValueError("cyclic kernel definitions: " + ", ".join(str(s[0]) for s, _ in pending))
     return ordered
 
 
@@ -82,8 +91,12 @@ def kernel_body(kernel: Kernel, pool: ConstantPool) -> KernelBody:
     definitions are then ordered so that each comes after what it uses."""
     temps = sympy.numbered_symbols("_t", real=True)
     names = [name for name, _ in kernel.definitions]
-    values = [hoist_constants(sympy.sympify(v), pool) for _, v in kernel.definitions]
-    entries = [hoist_constants(sympy.sympify(e), pool) for e in kernel.entries()]
+    values = [sympy.sympify(v) for _, v in kernel.definitions]
+    entries = [sympy.sympify(e) for e in kernel.entries()]
+    # sympy < 1.13 has Float(2.0) == 2, so a memo would mix up 2*x and 2.0*x; no Floats, no risk
+    memo = None if any(e.has(sympy.Float) for e in values + entries) else {}
+    values = [hoist_constants(v, pool, memo) for v in values]
+    entries = [hoist_constants(e, pool, memo) for e in entries]
     replacements, reduced = sympy.cse(values + entries, symbols=temps, order="canonical")
     statements = _dependency_order(list(replacements) + list(zip(names, reduced[:len(values)])))
     reduced = reduced[len(values):]

@@ -32,7 +32,7 @@ def tidy(expr: sympy.Expr) -> sympy.Expr:
     if expr.is_Number:
         return expr
     key, symbols = _canonical(expr)
-    if key is None:
+    if key is None or expr.has(sympy.Float):  # sympy < 1.13: Float(2.0) == 2 would mix up keys
         return _tidy(expr)
     hit = _memo.get(key)
     if hit is not None:
