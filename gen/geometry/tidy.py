@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import sympy
 
+from .trigsimp import trigsimp
+
 OPS_LIMIT = 150
 GROWTH_LIMIT = 2  # trigsimp is skipped when ``cancel`` more than doubles an expression past OPS_LIMIT
 
@@ -55,7 +57,7 @@ def _tidy(expr: sympy.Expr) -> sympy.Expr:
         # 141 → 893 operations); trigsimp on that costs seconds and does not give back
         # anything smaller, so the expression is left as it is, like a large one.
         return expr
-    return sympy.factor_terms(sympy.trigsimp(cancelled))
+    return sympy.factor_terms(trigsimp(cancelled))
 
 
 def _canonical(expr: sympy.Expr):

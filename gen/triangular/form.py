@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import sympy
 
 from ..geometry.tidy import tidy
+from ..geometry.trigsimp import trigsimp
 from ..symbols import symbol
 from .obstruction import chart_obstruction
 
@@ -100,7 +101,7 @@ def _triangular(system, swap: bool) -> TriangularForm:
 
     def gt(i, j):
         if (i, j) not in tidied:
-            tidied[i, j] = tidy(sympy.trigsimp(sympy.cancel(P[i, j])))
+            tidied[i, j] = tidy(trigsimp(sympy.cancel(P[i, j])))
         return tidied[i, j]
 
     if [gt(0, 0), gt(0, 1)] != [1, 0] or [gt(1, 0), gt(1, 1)] != [0, 1]:
