@@ -27,8 +27,9 @@ def tidy(expr: sympy.Expr) -> sympy.Expr:
     Results are memoised up to a renaming of the symbols that keeps their name order: the
     four fingers of a grasp, or a finger and an object of the same kind, give the same
     expressions in different coordinates (``u_a`` / ``u_b``, ``r_f`` / ``r_o``), and sympy's
-    canonical orderings compare symbols by name only, so the renamed result is the one
-    tidying the renamed expression gives. Renaming is exact, so a hit is always correct.
+    canonical orderings compare symbols by name only, so the renamed result (rebuilt node
+    by node, not evaluated again) is the one tidying the renamed expression gives.
+    Renaming is exact, so a hit is always a correct simplification.
     """
     expr = sympy.sympify(expr)
     if expr.is_Number:
@@ -39,7 +40,7 @@ def tidy(expr: sympy.Expr) -> sympy.Expr:
     hit = _memo.get(key)
     if hit is not None:
         result, first = hit
-        return result if first == symbols else result.xreplace(dict(zip(first, symbols)))
+        return result if first == symbols else _renamed(result, dict(zip(first, symbols)))
     result = _tidy(expr)
     if len(_memo) >= MEMO_SIZE:
         _memo.clear()
@@ -70,7 +71,24 @@ def _canonical(expr: sympy.Expr):
                                                 for s in symbols):
         return None, ()
     placeholders = {s: sympy.Symbol(f"_tidy_{i}", **s.assumptions0) for i, s in enumerate(symbols)}
-    return expr.xreplace(placeholders), symbols
+    return _renamed(expr, placeholders), symbols
+
+
+def _renamed(expr, mapping: dict):
+    """``expr`` with the symbols of ``mapping`` replaced, every node rebuilt as it was
+    (``evaluate=False``): ``xreplace`` would evaluate again and, say, distribute the 2 of an
+    unevaluated ``2*(ψ − u)``, which prints differently."""
+    if expr.is_Symbol:
+        return mapping.get(expr, expr)
+    if not expr.args:
+        return expr
+    args = tuple(_renamed(a, mapping) for a in expr.args)
+    if args == expr.args:
+        return expr
+    try:
+        return expr.func(*args, evaluate=False)
+    except TypeError:  # a class without the evaluate option
+        return expr.func(*args)
 
 
 def tidy_matrix(m: sympy.Matrix) -> sympy.Matrix:
