@@ -169,3 +169,91 @@ def test_steps_1_to_3_in_22_intervals_reach_goals_the_compact_plan_cannot():
     plan = plan_triangular(k, x0, xf, **small)
     assert plan.variant == "steps" and len(plan.lambdas) == 22 and plan.final_error < 1e-8
     assert plan.mu["mu4"] != plan.mu["mu3"]
+
+
+# -- the numeric obstruction, decided before any simplification (gen/triangular/obstruction.py)
+
+def _toy_system(abstract=()):
+    """What chart_obstruction reads of a system: states (x_f, y_f, u, v, ψ), boxes, a parameter."""
+    import types
+
+    x_f, y_f, u, v, psi = sympy.symbols("x_f y_f u v psi", real=True)
+    k = sympy.Symbol("k", positive=True)
+    boxes = ((-2, 2), (-2, 2), (-1.2, 1.2), (-1.2, 1.2), (-PI, PI))
+    system = types.SimpleNamespace(states=(x_f, y_f, u, v, psi), params={k: 0.7}, abstract=tuple(abstract),
+                                   state_boxes=lambda: boxes)
+    system.concrete = lambda e: e
+    return system, (u, v, psi, x_f, y_f), k
+
+
+def test_obstruction_is_none_for_a_triangular_toy_and_names_each_broken_condition():
+    from gen.triangular.obstruction import chart_obstruction
+
+    system, z, k = _toy_system()
+    u, v, psi = z[:3]
+    good = sympy.Matrix([[1, 0], [0, 1], [k * sympy.sin(v), 0],
+                         [sympy.cos(psi) / (2 + sympy.sin(v)), v * sympy.sin(psi)],
+                         [sympy.sin(psi) * k, v**2]])
+    assert chart_obstruction(system, good, z) is None
+    # unsimplified zeros and u-free entries that only look like they depend on u
+    disguised = good.copy()
+    disguised[2, 1] = sympy.sin(u)**2 + sympy.cos(u)**2 - 1
+    disguised[3, 1] = v * sympy.sin(psi) * (sympy.sin(u)**2 + sympy.cos(u)**2)
+    assert chart_obstruction(system, disguised, z) is None
+    cases = {(2, 1): (1e-3 * sympy.sin(u), "ψ̇ has a w_2 term"),
+             (2, 0): (k * sympy.sin(v) + 1e-3 * u, "σ = ψ̇/w_1 depends on u"),
+             (3, 0): (sympy.cos(psi) * sympy.cos(u), "the x_f row depends on u"),
+             (4, 1): (v**2 + u * v, "the y_f row depends on u")}
+    for (i, j), (entry, reason) in cases.items():
+        broken = good.copy()
+        broken[i, j] = entry
+        assert chart_obstruction(system, broken, z).startswith(reason)
+
+
+def test_obstruction_evaluates_abstract_functions_and_their_derivatives():
+    from gen.triangular.obstruction import chart_obstruction
+
+    x_f, y_f, u, v, psi = sympy.symbols("x_f y_f u v psi", real=True)
+    rho = sympy.Function("rho", real=True)(v)
+    kappa = sympy.Function("kappa", real=True)(u, v)
+    abstract = ((kappa, rho * sympy.cos(u) + sympy.Derivative(rho, v)), (rho, 2 + sympy.sin(v)))
+    system, z, _ = _toy_system(abstract)
+    fields = sympy.Matrix([[1, 0], [0, 1], [rho, 0], [sympy.cos(psi), 0], [sympy.sin(psi), 1]])
+    assert chart_obstruction(system, fields, z) is None
+    fields[2, 0] = kappa  # ρ cos u + ρ': depends on u through the abstract value
+    assert chart_obstruction(system, fields, z).startswith("σ = ψ̇/w_1 depends on u")
+    fields[2, 0] = sympy.Derivative(rho, v)  # ρ' = cos v: no u
+    assert chart_obstruction(system, fields, z) is None
+
+
+SPHEROID = """\
+name: spheroid_on_plane
+description: An ellipsoid with two equal semi-axes, a body of revolution about its third axis.
+parameters: {a: 1.0, c: 0.6}
+object:
+  surface: ellipsoid
+  semi_axes: [a, a, c]
+fingers:
+  - {name: f, surface: plane, contact: soft_finger}
+inputs: finger_relative_to_object
+"""
+
+
+@pytest.mark.slow
+def test_ellipsoid_is_ruled_out_numerically_and_a_spheroid_is_triangular(tmp_path):
+    """Same surface kind and chart: three different semi-axes → impossible in both charts (the
+    numeric obstruction, before any simplification); semi-axes (a, a, c) → the triangular form
+    in the swapped chart (v_o is the azimuth about the symmetry axis)."""
+    with pytest.raises(NotTriangular, match=r"ψ̇ has a w_2 term in the chart \(u_o, v_o\); "
+                                            r"ψ̇ has a w_2 term in the chart \(v_o, u_o\)"):
+        triangular_form(build_system(load_spec(ROOT / "examples" / "ellipsoid_on_plane.yaml")))
+    # Independent evidence from the generated kernels: ψ̇ = T M α̇ on a plane finger, so in the
+    # chart (u, v) the w_2 = v̇ coefficient is (T M)_2 and in the swapped chart (T M)_1.
+    k = kernels("ellipsoid_on_plane")
+    x = np.array([0.1, 0.2, 0.7, 0.4, 0.3])
+    TM = k.torsion_form_object(x) @ k.metric_form_object(x)
+    assert abs(TM[0, 0]) > 1e-2 and abs(TM[0, 1]) > 1e-2
+    path = tmp_path / "spheroid_on_plane.yaml"
+    path.write_text(SPHEROID)
+    form = triangular_form(build_system(load_spec(path)))
+    assert [s.name for s in form.z_states] == ["v_o", "u_o", "psi", "x_f", "y_f"]
