@@ -2,22 +2,93 @@
 
 ``sympy.simplify`` on large expressions is slow and unpredictable, so nothing here calls it.
 Expressions above ``OPS_LIMIT`` operations are returned unchanged: the emitter's CSE deals
-with their size.
+with their size. So are those that ``cancel`` blows up past ``OPS_LIMIT`` and more than
+``GROWTH_LIMIT`` times their size, where ``trigsimp`` would be slow and gain nothing.
 """
 
 from __future__ import annotations
 
 import sympy
 
+from .trigsimp import trigsimp
+
 OPS_LIMIT = 150
+GROWTH_LIMIT = 2  # trigsimp is skipped when ``cancel`` more than doubles an expression past OPS_LIMIT
+
+
+MEMO_SIZE = 4096  # tidied expressions kept per process (one spec needs a few hundred)
+
+_memo: dict = {}  # canonical expression → (tidied expression, its symbols in name order)
 
 
 def tidy(expr: sympy.Expr) -> sympy.Expr:
-    """trigsimp + cancel ``expr`` when it is small; return it unchanged otherwise."""
+    """trigsimp + cancel ``expr`` when it is small; return it unchanged otherwise.
+
+    Results are memoised up to a renaming of the symbols that keeps their name order: the
+    four fingers of a grasp, or a finger and an object of the same kind, give the same
+    expressions in different coordinates (``u_a`` / ``u_b``, ``r_f`` / ``r_o``), and sympy's
+    canonical orderings compare symbols by name only, so the renamed result (rebuilt node
+    by node, not evaluated again) is the one tidying the renamed expression gives.
+    Renaming is exact, so a hit is always a correct simplification.
+    """
     expr = sympy.sympify(expr)
-    if expr.is_Number or sympy.count_ops(expr) > OPS_LIMIT:
+    if expr.is_Number:
         return expr
-    return sympy.factor_terms(sympy.trigsimp(sympy.cancel(expr)))
+    key, symbols = _canonical(expr)
+    if key is None or expr.has(sympy.Float):  # sympy < 1.13: Float(2.0) == 2 would mix up keys
+        return _tidy(expr)
+    hit = _memo.get(key)
+    if hit is not None:
+        result, first = hit
+        return result if first == symbols else _renamed(result, dict(zip(first, symbols)))
+    result = _tidy(expr)
+    if len(_memo) >= MEMO_SIZE:
+        _memo.clear()
+    _memo[key] = (result, symbols)
+    return result
+
+
+def _tidy(expr: sympy.Expr) -> sympy.Expr:
+    ops = sympy.count_ops(expr)
+    if ops > OPS_LIMIT:
+        return expr
+    cancelled = sympy.cancel(expr)
+    if sympy.count_ops(cancelled) > max(OPS_LIMIT, GROWTH_LIMIT * ops):
+        # Expanding into one fraction blew the expression up (an ellipsoid's curvature:
+        # 141 → 893 operations); trigsimp on that costs seconds and does not give back
+        # anything smaller, so the expression is left as it is, like a large one.
+        return expr
+    return sympy.factor_terms(trigsimp(cancelled))
+
+
+def _canonical(expr: sympy.Expr):
+    """``(key, symbols)``: ``expr`` with its k free symbols, sorted by name, renamed to fixed
+    placeholders ``_tidy_0 … _tidy_{k-1}`` (same assumptions), and those symbols. ``(None, ())``
+    when two symbols share a name (their order would not be decided by name)."""
+    symbols = tuple(sorted(expr.free_symbols, key=lambda s: s.name))
+    names = [s.name for s in symbols]
+    if len(set(names)) != len(names) or not all(isinstance(s, sympy.Symbol) and not isinstance(s, sympy.Dummy)
+                                                for s in symbols):
+        return None, ()
+    placeholders = {s: sympy.Symbol(f"_tidy_{i}", **s.assumptions0) for i, s in enumerate(symbols)}
+    return _renamed(expr, placeholders), symbols
+
+
+def _renamed(expr, mapping: dict):
+    """``expr`` with the symbols of ``mapping`` replaced, every node rebuilt as it was
+    (``evaluate=False``): ``xreplace`` would evaluate again and, say, distribute the 2 of an
+    unevaluated ``2*(ψ − u)``, which prints differently."""
+    if expr.is_Symbol:
+        return mapping.get(expr, expr)
+    if not expr.args:
+        return expr
+    args = tuple(_renamed(a, mapping) for a in expr.args)
+    if args == expr.args:
+        return expr
+    try:
+        return expr.func(*args, evaluate=False)
+    except TypeError:  # a class without the evaluate option
+        return expr.func(*args)
 
 
 def tidy_matrix(m: sympy.Matrix) -> sympy.Matrix:
