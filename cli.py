@@ -205,16 +205,19 @@ def _same_names(specs) -> bool:
     return False
 
 
-def _kernels_for(spec, spec_path, out_root, quiet):
-    """The generated numpy module of a loaded spec, regenerated first if missing or stale."""
+def _kernels_for(spec, spec_path, out_root, quiet, choice="auto"):
+    """The generated module of a loaded spec, regenerated first if missing or stale:
+    ``--kernels`` ``choice`` (gen.runtime.planner_kernels), the choice printed once."""
     from gen.freshness import ensure_fresh
-    from gen.runtime import load_kernels
+    from gen.runtime import planner_kernels
 
     notify = None if quiet else (lambda message: print(message, file=sys.stderr))
     folder = ensure_fresh(spec, spec_path, out_root, notify, _progress(quiet))
     say = _progress(quiet) or (lambda message: None)
     say(f"loading the kernels from {folder}/")
-    return folder, load_kernels(folder)
+    chosen = planner_kernels(folder, choice)  # KernelChoiceError: main() reports it
+    say(chosen.message)
+    return folder, chosen.module
 
 
 def _write_json(path, data) -> Path:
@@ -315,7 +318,7 @@ def cmd_plan(args) -> int:
     except StateSyntaxError as err:
         print(f"nhgen: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    folder, k = _kernels_for(spec, args.spec, args.output, args.quiet)
+    folder, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
     try:
         x0 = parse_state(args.from_, k.STATE, "--from")
         xf = parse_state(args.to, k.STATE, "--to")
@@ -362,7 +365,7 @@ def cmd_regrasp(args) -> int:
         print(f"nhgen: {args.spec} is not a {wanted.kind} spec (it has no top-level '{wanted.keys[0]}:' "
               "section)", file=sys.stderr)
         return EXIT_BAD_INPUT
-    folder, k = _kernels_for(spec, args.spec, args.output, args.quiet)
+    folder, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
     from gen.spec.regrasp import SIGMA_NAMES
 
     r = spec.regrasp
@@ -473,7 +476,7 @@ def cmd_explore(args) -> int:
         print(f"nhgen: {args.spec}: explore needs a radial_harmonics object and one plane finger "
               "(like examples/harmonic_on_plane.yaml)", file=sys.stderr)
         return EXIT_BAD_INPUT
-    _, k = _kernels_for(spec, args.spec, args.output, args.quiet)
+    _, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
     try:
         arrays, header = explore(k, args.steps, args.noise, args.seed, dt=args.dt, progress=_progress(args.quiet))
     except ValueError as err:
@@ -605,7 +608,7 @@ def cmd_gait(args) -> int:
     spec = _spec_for(args, "gait")
     if spec is None:
         return EXIT_BAD_INPUT
-    folder, k = _kernels_for(spec, args.spec, args.output, args.quiet)
+    folder, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
     from gen.planners.gait import GaitError, plan_gait, plan_json, plot_gait
 
     axis, degrees = args.rotate
@@ -644,6 +647,10 @@ def _parents() -> dict:
     kernels.add_argument("-o", "--output", default="generated", metavar="DIR", type=output_dir,
                          help="where the generated kernels live, (re)generated when missing or stale "
                               "(default generated/)")
+    kernels.add_argument("--kernels", choices=("auto", "numpy", "c"), default="auto",
+                         help="kernels to plan on: auto (default) takes the compiled C ones when the folder "
+                              "has them (generate with --backend numpy,casadi,c) and they build, else numpy; "
+                              "numpy or c force one (c fails when it cannot be built)")
     outputs = argparse.ArgumentParser(add_help=False)
     outputs.add_argument("--out", default="plan.json", metavar="FILE", type=output_file,
                          help="plan file (default plan.json; schema in README, Planning)")
@@ -832,6 +839,7 @@ def _main(argv) -> int:
         parser.print_help(sys.stderr)
         print("nhgen: error: a COMMAND is required", file=sys.stderr)
         return EXIT_BAD_INPUT
+    from gen.runtime import KernelChoiceError
     from gen.spec import SpecError
 
     try:
@@ -839,6 +847,9 @@ def _main(argv) -> int:
     except SpecError as err:
         print(f"nhgen: bad spec\n{err}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KernelChoiceError as err:  # --kernels c that cannot be had
+        print(f"nhgen: {err}", file=sys.stderr)
+        return EXIT_FAILED
 
 
 if __name__ == "__main__":
