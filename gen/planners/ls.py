@@ -103,10 +103,10 @@ def hall_structure(k) -> HallStructure:
 def _flow(k, st, h, v):
     """Solution at t = 1 of ḣ = A(h) v, h(0) = h, v constant. h, v: (P, N) → (P, N). Exact."""
     H = np.repeat(h[:, None, :], st.depth + 1, axis=1)
-    vv = v[:, None, :]
+    vv = np.repeat(v[:, None, :], st.depth + 1, axis=1)  # contiguous once, not broadcast per call
     for _ in range(st.depth):
         F = k.phall_rhs(H, vv)
-        H = h[:, None, :] + np.einsum("ab,pbn->pan", st.weights, F)
+        H = h[:, None, :] + st.weights @ F  # (a, b) @ (P, b, N): a tenth of einsum's overhead here
     return H[:, -1, :]
 
 

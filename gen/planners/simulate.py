@@ -12,6 +12,13 @@ segment acts first), or a callable ``u(t) -> (m,)`` together with the total time
 Each segment is integrated separately with ``scipy.integrate.solve_ivp`` (DOP853 by
 default), so the switching instants are hit exactly.
 
+Kernels: any generated module (``gen.runtime.load_kernels`` or
+``gen.runtime.planner_kernels``). A single initial state is integrated through kernels
+bound to one point (``k.point`` of a compiled ``c`` module: preallocated buffers, the C
+point entry, about a microsecond a call; for a numpy module an adapter with the same
+interface), so the right-hand side, the feedback law and the margin events cost the
+kernels' work, not numpy's per-call overhead on 5-vectors. A batch uses the batch kernels.
+
 The singular set (chart poles, vanishing radii, a singular curvature sum …) is watched
 through terminal events on ``k.domain_margins(x, p) − tol`` (tol = ``k.DOMAIN_TOLERANCE``
 unless ``stop_margin`` is given): when a margin crosses it the integration stops and
@@ -21,6 +28,7 @@ unless ``stop_margin`` is given): when a margin crosses it the integration stops
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -120,15 +128,43 @@ def normalize_controls(k, controls, T=None, width=None) -> list:
     return out
 
 
+class _NumpyPoint:
+    """A numpy module's kernel bound to one point, with the interface of a compiled
+    module's ``k.point(name, p)``: input buffers ``inputs`` (in argument order, the
+    parameters excluded), ``out``, and ``run()`` → how many entries of ``out`` are not finite."""
+
+    def __init__(self, k, name, sizes, p, checked):
+        self.inputs = tuple(np.zeros(size) for size in sizes)
+        self._call = functools.partial(getattr(k, name), *self.inputs, p, **({"check": False} if checked else {}))
+        with np.errstate(all="ignore"):
+            self.out = np.array(self._call(), dtype=float)
+
+    def run(self):
+        self.out[...] = self._call()
+        return 0 if np.all(np.isfinite(self.out)) else int(np.count_nonzero(~np.isfinite(self.out)))
+
+
+def bind_point(k, name, p=None):
+    """Kernel ``name`` of ``k`` bound to one point (``x`` (n,), ``u`` (m,), ``p`` (P,) or None):
+    ``k.point(name, p)`` when the module has it (the compiled ``c`` modules), else a
+    :class:`_NumpyPoint` over the numpy kernel. The result is not thread-safe."""
+    if callable(getattr(k, "point", None)):
+        return k.point(name, p)
+    n, m = len(k.STATE), len(getattr(k, "INPUTS", ()))
+    sizes = {"rhs": (n, m)}.get(name, (n,))
+    return _NumpyPoint(k, name, sizes, p, checked=name != "domain_margins")
+
+
 class _Margins:
     """domain_margins(x) for the flattened batch — and their logarithmic rates along the
     current right-hand side — cached for the repeated event calls of one (t, y)."""
 
     BIAS = 1e-6  # rate events fire where d(log m)/dt crosses −BIAS·(1 + |f|): local minima
 
-    def __init__(self, k, shape, p, tol):
+    def __init__(self, k, shape, p, tol, point=None):
         self.k, self.shape, self.p, self.tol = k, shape, p, tol
         self.rows = int(np.prod(shape[:-1], dtype=int)) if len(shape) > 1 else 1
+        self.point = point               # domain_margins bound to one point (a single state)
         self.rhs = None                  # f(t, y) of the segment being integrated
         self.guard = {}                  # condition -> ignore rate events up to this time
         self._key, self._value = None, None
@@ -136,6 +172,15 @@ class _Margins:
 
     def _eval(self, ys):
         """margins at flattened states ys (..., rows*n) → (..., rows, C), non-finite → −inf."""
+        if self.point is not None and ys.ndim <= 2:
+            margins = np.empty(ys.shape[:-1] + self.point.out.shape)
+            for i, row in enumerate(ys.reshape(-1, ys.shape[-1])):
+                self.point.inputs[0][...] = row
+                bad = self.point.run()
+                margins.reshape(-1, margins.shape[-1])[i] = self.point.out
+            if bad or ys.ndim == 2:
+                margins = np.where(np.isfinite(margins), margins, -np.inf)
+            return margins.reshape(ys.shape[:-1] + (1, margins.shape[-1]))
         X = ys.reshape(ys.shape[:-1] + self.shape)
         margins = np.asarray(self.k.domain_margins(X, self.p), dtype=float)
         margins = np.where(np.isfinite(margins), margins, -np.inf)
@@ -145,6 +190,7 @@ class _Margins:
         key = (t, y.tobytes())
         if key != self._key:
             self._key, self._value = key, self._eval(y)
+            self._first = self._value[0].tolist() if self.rows == 1 else None
         return self._value
 
     def log_rate(self, t, y):
@@ -171,7 +217,8 @@ class _Margins:
     def event(self, c):
         """Terminal: the smallest margin of condition c falls to tol."""
         def fn(t, y):
-            return float(np.min(self(t, y)[:, c])) - self.tol
+            value = self(t, y)
+            return (self._first[c] if self._first is not None else float(np.min(value[:, c]))) - self.tol
         fn.terminal = True
         fn.direction = -1
         return fn
@@ -193,13 +240,50 @@ class _Margins:
         return fn
 
 
+def _point_rhs(R, u, law, L, finite, general):
+    """f(t, y) of one state on the bound ``rhs`` R (and the bound feedback kernel L):
+    copies y in, returns a copy of the result (solve_ivp keeps it). A control u(t) whose
+    shape is not (m,) goes through ``general`` (the batch kernels' broadcasting)."""
+    X, U = R.inputs
+    out, run = R.out, R.run
+    if law is None and not callable(u):
+        U[...] = u
+
+        def f(t, y):
+            X[...] = y
+            if run():
+                finite(out, t, y)
+            return out.copy()
+        return f
+
+    def f(t, y):
+        w = np.asarray(u(t), dtype=float) if callable(u) else u
+        if L is not None:
+            if w.shape != L.out.shape[-1:]:
+                return general(t, y)
+            L.inputs[0][...] = y
+            L.run()                      # a non-finite L(x) makes the rhs non-finite: seen below
+            np.dot(L.out, w, out=U)
+        elif law is not None:
+            U[...] = np.einsum("...ij,...j->...i", law(y), w)
+        elif w.shape == U.shape:
+            U[...] = w
+        else:
+            return general(t, y)
+        X[...] = y
+        if run():
+            finite(out, t, y)
+        return out.copy()
+    return f
+
+
 def simulate(k, x0, controls, p=None, rtol=1e-11, atol=1e-12, dense=False, *, T=None,
              method="DOP853", stop_margin=None, max_step=np.inf, watch_minima=True, feedback=None,
              skip_conditions=()) -> Trajectory:
     """Integrate ``ẋ = k.rhs(x, u, p)`` from ``x0`` under ``controls``.
 
     Arguments:
-        k: a generated numpy kernel module (``gen.runtime.load_kernels``).
+        k: a generated kernel module, numpy or c (``gen.runtime.load_kernels``).
         x0: initial state, (n,) in ``k.STATE`` order, or (B, n) for a batch integrated together.
         controls: ``[(duration, u)]`` piecewise-constant segments, first segment first; ``u``
             (m,) in ``k.INPUTS`` order (or (B, m), or a callable ``u(t)`` of the global
@@ -215,9 +299,10 @@ def simulate(k, x0, controls, p=None, rtol=1e-11, atol=1e-12, dense=False, *, T=
             (margins such as ``abs(det)`` touch zero without changing sign, so the plain
             ``margin − tol`` events would step over them); the integration is restarted
             at every harmless local minimum.
-        feedback: a state-feedback input map ``L(x) -> (..., m, m')`` (e.g. the generated
-            ``input_map`` kernel): the controls are then ``w`` (m',) and the system is driven
-            by ``u = L(x) w`` (the triangular planner's ``ω = L(x) w``).
+        feedback: a state-feedback input map ``L(x) -> (..., m, m')``: a callable, or the
+            name of a kernel of ``k`` (``"input_map"``: evaluated bound to one point, like the
+            right-hand side); the controls are then ``w`` (m',) and the system is driven by
+            ``u = L(x) w`` (the triangular planner's ``ω = L(x) w``).
         skip_conditions: indices of ``DOMAIN_CONDITIONS`` not watched in this call (the
             triangular planner crosses the chart pole in the continued chart, §7.4).
 
@@ -228,10 +313,6 @@ def simulate(k, x0, controls, p=None, rtol=1e-11, atol=1e-12, dense=False, *, T=
         PlannerSingularity: the trajectory reached the singular set (message names the
             time, the condition and the state); also if the solver fails.
     """
-    width = None
-    if feedback is not None:
-        width = np.shape(feedback(np.asarray(x0, dtype=float)))[-1]
-    segments = normalize_controls(k, controls, T, width)
     x0 = np.asarray(x0, dtype=float)
     n = len(k.STATE)
     if x0.ndim not in (1, 2) or x0.shape[-1] != n:
@@ -240,9 +321,23 @@ def simulate(k, x0, controls, p=None, rtol=1e-11, atol=1e-12, dense=False, *, T=
         raise ValueError(f"x0 must be finite; got {x0}")
     batch = x0.ndim == 2
     shape = x0.shape
+    # one state: the kernels bound to one point (see the module docstring)
+    single = not batch and (p is None or np.ndim(p) == 1)
+    law, law_point = feedback, None
+    if isinstance(feedback, str):
+        if feedback not in getattr(k, "KERNELS", ()):
+            raise ValueError(f"feedback {feedback!r} is not a kernel of the module (KERNELS: {getattr(k, 'KERNELS', ())})")
+        if single:
+            law_point = bind_point(k, feedback, p)
+        law = functools.partial(getattr(k, feedback), p=p, check=False)
+    width = None
+    if law is not None:
+        width = np.shape(law(x0))[-1]
+    segments = normalize_controls(k, controls, T, width)
     tol = float(getattr(k, "DOMAIN_TOLERANCE", 1e-9) if stop_margin is None else stop_margin)
-    margins = _Margins(k, shape, p, tol)
     conditions = tuple(getattr(k, "DOMAIN_CONDITIONS", ()))
+    rhs_point = bind_point(k, "rhs", p) if single else None
+    margins = _Margins(k, shape, p, tol, bind_point(k, "domain_margins", p) if single and conditions else None)
     C = len(conditions)
     watched = [c for c in range(C) if c not in set(skip_conditions)]
     events = [margins.event(c) for c in watched]
@@ -297,20 +392,19 @@ def simulate(k, x0, controls, p=None, rtol=1e-11, atol=1e-12, dense=False, *, T=
             return out
 
         def drive(yy, w):
-            if feedback is None:
+            if law is None:
                 return w
-            return np.einsum("...ij,...j->...i", feedback(yy), w)
+            return np.einsum("...ij,...j->...i", law(yy), w)
 
-        if callable(u):
-            def f(t, yy, u=u, finite=finite):
-                y2 = yy.reshape(shape)
-                out = k.rhs(y2, drive(y2, np.asarray(u(t), dtype=float)), p, check=False)
-                return finite(out, t, yy).reshape(-1)
-        else:
-            def f(t, yy, u=u, finite=finite):
-                y2 = yy.reshape(shape)
-                out = k.rhs(y2, drive(y2, u), p, check=False)
-                return finite(out, t, yy).reshape(-1)
+        def general(t, yy, u=u, finite=finite):
+            y2 = yy.reshape(shape)
+            w = np.asarray(u(t), dtype=float) if callable(u) else u
+            out = k.rhs(y2, drive(y2, w), p, check=False)
+            return finite(out, t, yy).reshape(-1)
+
+        f = general
+        if rhs_point is not None:
+            f = _point_rhs(rhs_point, u, law, law_point, finite, general)
 
         margins.rhs, margins.guard = f, {}
         margins._rkey = None           # rates belong to one right-hand side

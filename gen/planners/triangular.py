@@ -587,7 +587,6 @@ def simulate_plan(k, x0, plan, p=None, rtol=1e-12, atol=1e-13, samples=25):
 
     pole = _pole_condition(k)
     iv = k.STATE.index(k.Z_STATE[1])
-    L = lambda y: k.input_map(y, p, check=False)  # noqa: E731
     ts, xs = [0.0], [np.asarray(x0, float)]
     x, t0 = np.asarray(x0, float), 0.0
     v_plan = float(x[iv])  # the planner's (continued) elevation
@@ -599,7 +598,7 @@ def simulate_plan(k, x0, plan, p=None, rtol=1e-12, atol=1e-13, samples=25):
             crossing = _crossings(v_plan, [0.0, lam], plan.T) > 0
             v_plan += lam * plan.T
             skip = (pole,) if crossing and pole is not None else ()
-        traj = simulate(k, x, [(plan.T, w)], p, rtol=rtol, atol=atol, feedback=L, skip_conditions=skip,
+        traj = simulate(k, x, [(plan.T, w)], p, rtol=rtol, atol=atol, feedback="input_map", skip_conditions=skip,
                         watch_minima=False)
         pick = np.linspace(0, len(traj.t) - 1, min(samples, len(traj.t))).astype(int)[1:]
         ts += list(t0 + traj.t[pick])
