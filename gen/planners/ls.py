@@ -34,6 +34,7 @@ Algorithm (:func:`steer_ls`), per pass from the current state x to a target w:
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -100,14 +101,42 @@ def hall_structure(k) -> HallStructure:
 # Exact CFS flows for constant inputs
 
 
+_BOUND = threading.local()  # per thread: (id(k), count) → (k, phall_rhs bound to count points)
+
+
+def _bound_phall(k, count):
+    """``k.point("phall_rhs", count=count)`` of a compiled module, cached per thread (the
+    Picard iterations call it thousands of times on a few batch sizes); None for a numpy module."""
+    if not callable(getattr(k, "point", None)):
+        return None
+    cache = _BOUND.__dict__
+    hit = cache.get((id(k), count))
+    if hit is None or hit[0] is not k:
+        if len(cache) > 64:
+            cache.clear()
+        hit = cache[(id(k), count)] = (k, k.point("phall_rhs", count=count))
+    return hit[1]
+
+
 def _flow(k, st, h, v):
     """Solution at t = 1 of ḣ = A(h) v, h(0) = h, v constant. h, v: (P, N) → (P, N). Exact."""
-    H = np.repeat(h[:, None, :], st.depth + 1, axis=1)
-    vv = np.repeat(v[:, None, :], st.depth + 1, axis=1)  # contiguous once, not broadcast per call
+    P, N, nodes = h.shape[0], h.shape[1], st.depth + 1
+    bound = _bound_phall(k, P * nodes)
+    if bound is None:
+        H = np.repeat(h[:, None, :], nodes, axis=1)
+        vv = np.repeat(v[:, None, :], nodes, axis=1)  # contiguous once, not broadcast per call
+        for _ in range(st.depth):
+            F = k.phall_rhs(H, vv)
+            H = h[:, None, :] + st.weights @ F  # (a, b) @ (P, b, N): a tenth of einsum's overhead here
+        return H[:, -1, :]
+    Hb, Vb = (buffer.reshape(P, nodes, N) for buffer in bound.inputs)
+    Hb[...] = h[:, None, :]
+    Vb[...] = v[:, None, :]
+    F = bound.out.reshape(P, nodes, N)
     for _ in range(st.depth):
-        F = k.phall_rhs(H, vv)
-        H = h[:, None, :] + st.weights @ F  # (a, b) @ (P, b, N): a tenth of einsum's overhead here
-    return H[:, -1, :]
+        bound.run()
+        np.add(h[:, None, :], st.weights @ F, out=Hb)
+    return Hb[:, -1, :].copy()
 
 
 def flows_coordinates(k, inputs, times, h0=None):
