@@ -262,19 +262,22 @@ def _sublevel(a, b, level):
     best = int(np.argmin(values))
     if values[best] > level:
         return None
-    slope = np.sum(np.abs(b))
-    ends = []
-    for direction in (-1, 1):
-        inner = knots[best]
-        outer = inner + direction * (level - values[best]) / (slope / 2 + 1e-300) * 2 + direction
-        for _ in range(200):  # bisection on the monotone branch
-            mid = 0.5 * (inner + outer)
-            if _abs_sum(a, b, mid)[0] <= level:
-                inner = mid
-            else:
-                outer = mid
-        ends.append(outer)
-    return ends[0], ends[1]
+    slope = float(np.sum(np.abs(b)))  # beyond the outermost knots every term grows
+    # f is linear between knots: on each monotone branch find the first knot above the
+    # level and solve the linear piece before it (or the outer ray)
+    above = np.flatnonzero(values[best:] > level)
+    if len(above):
+        j = best + int(above[0])
+        hi = knots[j - 1] + (level - values[j - 1]) * (knots[j] - knots[j - 1]) / (values[j] - values[j - 1])
+    else:
+        hi = knots[-1] + (level - values[-1]) / slope
+    above = np.flatnonzero(values[:best + 1] > level)
+    if len(above):
+        j = int(above[-1])
+        lo = knots[j + 1] - (level - values[j + 1]) * (knots[j + 1] - knots[j]) / (values[j] - values[j + 1])
+    else:
+        lo = knots[0] - (level - values[0]) / slope
+    return float(lo), float(hi)
 
 
 def _newton(residual, P, cell, iterations=12, converged=1e-13):
@@ -369,14 +372,21 @@ def _dense_search(flows, x0, zf, variant, base, T, say=lambda m: None, step=GRID
             seen[i, j] = True
             points += len(i)
         say(f"dense search (variant {variant}): {points} lattice points, {len(roots)} root(s)")
-        # candidates: local minima of |r| that a root could sit next to
-        padded = np.pad(np.where(np.isfinite(r), r, np.inf), 1, constant_values=np.inf)
+        # candidates: local minima of |r| that a root could sit next to, looked for in the
+        # bounding box of the evaluated points (outside it r is NaN: never a candidate, and
+        # a neighbour that counts as +inf, like the padding)
+        i0, i1 = (int(q) for q in np.flatnonzero(np.any(seen, axis=1))[[0, -1]])
+        j0, j1 = (int(q) for q in np.flatnonzero(np.any(seen, axis=0))[[0, -1]])
+        box_r = r[i0:i1 + 1, j0:j1 + 1]
+        padded = np.pad(np.where(np.isfinite(box_r), box_r, np.inf), 1, constant_values=np.inf)
         neigh = np.stack([padded[1 + a:padded.shape[0] - 1 + a, 1 + b:padded.shape[1] - 1 + b]
                           for a in (-1, 0, 1) for b in (-1, 0, 1) if a or b])
         finite_neigh = np.where(np.isfinite(neigh), neigh, -np.inf)
-        cand = np.isfinite(r) & (r <= neigh.min(axis=0)) & (r <= (finite_neigh.max(axis=0) - r)) & ~tried
-        cand &= (F[:, None] + G[None, :]) <= best + slack
+        cand = (np.isfinite(box_r) & (box_r <= neigh.min(axis=0)) & (box_r <= (finite_neigh.max(axis=0) - box_r))
+                & ~tried[i0:i1 + 1, j0:j1 + 1])
+        cand &= (F[i0:i1 + 1, None] + G[None, j0:j1 + 1]) <= best + slack
         ci, cj = np.nonzero(cand)
+        ci, cj = ci + i0, cj + j0
         tried[ci, cj] = True
         polished += len(ci)
         if len(ci):
