@@ -195,9 +195,9 @@ class _Margins:
 
     def log_rate(self, t, y):
         """(rows, C): d(log m)/dt along ẏ = rhs(t, y) (central difference), plus the bias."""
-        key = (t, y.tobytes())
-        if key != self._rkey:
-            m = self(t, y)
+        m = self(t, y)
+        key = self._key  # the key object of m's (t, y): a new one whenever (t, y) changes
+        if key is not self._rkey:
             try:
                 f = np.asarray(self.rhs(t, y), dtype=float)
             except PlannerSingularity:
@@ -232,7 +232,7 @@ class _Margins:
         def fn(t, y):
             if t <= self.guard.get(c, -np.inf):
                 return 1.0
-            b = int(np.argmin(self(t, y)[:, c]))
+            b = 0 if self.rows == 1 else int(np.argmin(self(t, y)[:, c]))
             value = float(self.log_rate(t, y)[b, c])
             return value if np.isfinite(value) else 1.0
         fn.terminal = True
