@@ -57,6 +57,13 @@ def probability(text) -> float:
     return value
 
 
+def tolerance(text) -> float:
+    value = _finite(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a tolerance > 0; got {text!r}")
+    return value
+
+
 def horizon(text) -> float:
     value = _finite(text)
     if value < MIN_T:
@@ -332,6 +339,10 @@ def cmd_plan(args) -> int:
         print(f"nhgen: planning failed: {err}", file=sys.stderr)
         return EXIT_FAILED
     plan.for_problem(spec.name, k.STATE, x0, xf)
+    if args.execute_on:
+        status = _execute_on(args, spec, k, x0, xf, plan, options)
+        if status != EXIT_OK:
+            return status
 
     def plot(path):
         from gen.planners.plot import object_chart, plot_plan
@@ -342,6 +353,50 @@ def cmd_plan(args) -> int:
                   k=k, chart=chart)
 
     return _finish(args, plan, plot)
+
+
+def _execute_on(args, spec, k, x0, xf, plan, options) -> int:
+    """``plan --execute-on TRUE``: run the plan on TRUE's kernels and replan (on SPEC's) from the
+    reached state until the goal error there is below --tol; the rounds go into plan.json."""
+    from gen.planners.execute import close_loop, nearest_goal
+    from gen.planners.registry import PLANNERS
+    from gen.spec import load_spec
+
+    true_spec = load_spec(args.execute_on)
+    if _not_for_kind(true_spec, "plan"):
+        return EXIT_BAD_INPUT
+    _, true_k = _kernels_for(true_spec, args.execute_on, args.output, args.quiet)
+    if (tuple(true_k.STATE), tuple(true_k.INPUTS)) != (tuple(k.STATE), tuple(k.INPUTS)):
+        print(f"nhgen: --execute-on {args.execute_on}: its state {true_k.STATE} and inputs {true_k.INPUTS} differ "
+              f"from {args.spec}'s {k.STATE}, {k.INPUTS}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    first = [plan]
+
+    def plan_from(x):
+        if first:
+            return first.pop()
+        return PLANNERS[args.replan_method].plan(k, x, nearest_goal(k, x, xf), options)
+
+    say = None if args.quiet else (lambda line: print(f"  … {line}", file=sys.stderr))
+    try:
+        rounds, converged = close_loop(plan_from, true_k, k, x0, xf, tol=args.tol, max_rounds=args.rounds, say=say)
+    except Exception as err:  # PlanningError, PlannerSingularity: say what and where
+        print(f"nhgen: replanning failed: {err}", file=sys.stderr)
+        return EXIT_FAILED
+    plan.extra["execution"] = {"on": true_spec.name, "tol": args.tol, "replan_method": args.replan_method,
+                               "converged": converged, "rounds": [r.as_json() for r in rounds]}
+    plan.summary_lines.append(
+        f"executed on {true_spec.name} (the plan's model is {spec.name}): goal error after each round "
+        + ", ".join(f"{r.error:.2e}" for r in rounds)
+        + (f"; below {args.tol:g} after {len(rounds)} round(s)" if converged else f"; NOT below {args.tol:g}"))
+    if not converged:
+        _write_json(args.out, plan.as_json())
+        print("\n".join(plan.summary()))
+        print(f"nhgen: the goal error on {true_spec.name} stayed {rounds[-1].error:.3e} >= {args.tol:g} after "
+              f"{len(rounds)} round(s) (a round that does not halve the error stops the loop: the estimate is "
+              f"too poor); plan written to {args.out}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
 
 
 def cmd_regrasp(args) -> int:
@@ -540,7 +595,7 @@ def cmd_reconstruct(args) -> int:
         points = dead_reckon(arrays, header)
         if progress:
             progress(f"fitting N = {args.degree}, lambda = {args.lam}")
-        result = fit(points.u, points.v, points.rho, args.degree, args.lam, args.r)
+        result = fit(points.u, points.v, points.rho, args.degree, args.lam, args.r, zonal=args.zonal)
     except (data.DataError, FitError) as err:
         print(f"nhgen: {args.data}: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -552,7 +607,8 @@ def cmd_reconstruct(args) -> int:
         from gen.reconstruct.harmonics import radius
 
         truth = {(l, s): f for l, s, f in true["coefficients"]}
-        err = max(abs(f - truth.get(ls, 0.0)) for ls, f in result.as_dict().items())
+        fitted = result.as_dict()
+        err = max(abs(fitted.get(ls, 0.0) - truth.get(ls, 0.0)) for ls in set(fitted) | set(truth))
         rng = np.random.default_rng(0)
         u, v = rng.uniform(-np.pi, np.pi, 20000), np.arcsin(rng.uniform(-1, 1, 20000))
         rms = float(np.sqrt(np.mean((result.radius(u, v) - radius(truth, u, v)) ** 2)))
@@ -711,7 +767,8 @@ def build_parser() -> argparse.ArgumentParser:
                                "  nhgen plan examples/harmonic_on_plane.yaml \\\n"
                                "      --from 'x_f=0,y_f=0,u_o=-pi/4,v_o=pi/4,psi=0' \\\n"
                                "      --to 'x_f=2,y_f=1,u_o=pi/4,v_o=-pi/4,psi=0' --plot plan.png\n"
-                               "  nhgen plan examples/chained_form.yaml --method ls --from 0,0,0,0 --to 1,0.5,-0.5,0.3")
+                               "  nhgen plan examples/chained_form.yaml --method ls --from 0,0,0,0 --to 1,0.5,-0.5,0.3\n"
+                               "  nhgen plan estimate.yaml --from ... --to ... --execute-on examples/harmonic_on_plane.yaml")
     pl.add_argument("spec", metavar="SPEC")
     pl.add_argument("--from", dest="from_", required=True, metavar="STATE")
     pl.add_argument("--to", required=True, metavar="STATE")
@@ -724,6 +781,15 @@ def build_parser() -> argparse.ArgumentParser:
                          "1-B (14, v_f = v_0), steps (their steps 1-3, 22 intervals); auto picks 1-A or 1-B")
     pl.add_argument("-T", "--T", type=horizon, default=1.0,
                     help=f"interval length (triangular) / horizon (ls): finite, >= {MIN_T:g} (default 1)")
+    pl.add_argument("--execute-on", metavar="TRUE_SPEC", default=None,
+                    help="execute the plan on another spec's kernels (the true object, when SPEC is an estimate "
+                         "written by `nhgen reconstruct`) and replan on SPEC from the state reached there until "
+                         "the goal error on TRUE_SPEC is below --tol; the rounds are printed and written to plan.json")
+    pl.add_argument("--tol", type=tolerance, default=1e-6, help="goal error for --execute-on (default 1e-6)")
+    pl.add_argument("--rounds", type=positive_int, default=8, help="most plans for --execute-on (default 8)")
+    pl.add_argument("--replan-method", choices=tuple(planners), default="ls",
+                    help="planner of the corrections after the first plan (default ls: local steering, whose "
+                         "input shrinks with the distance left)")
     pl.set_defaults(func=cmd_plan)
 
     rg = sub.add_parser("regrasp", parents=[shared["outputs"], shared["kernels"], shared["quiet"]], help="plan a toss and catch of a regrasp spec with SKIP",
@@ -798,12 +864,17 @@ def build_parser() -> argparse.ArgumentParser:
                                     "(stacked least squares); write a radial_harmonics spec with the fit's residual, "
                                     "coefficient uncertainties and coverage in its description.",
                         epilog="examples:\n"
-                               "  nhgen reconstruct data.npz --degree 9 --lambda gcv --out object.yaml --plot fit.png")
+                               "  nhgen reconstruct data.npz --degree 9 --lambda gcv --out object.yaml --plot fit.png\n"
+                               "  nhgen reconstruct data.npz --degree 4 --zonal --lambda gcv --out estimate.yaml")
     rc.add_argument("data", metavar="DATA")
     rc.add_argument("--degree", type=degree, default=9, help="highest degree N (default 9)")
     rc.add_argument("--lambda", dest="lam", type=regularisation, default=0.002,
                     help="regularisation weight >= 0, or 'gcv' (generalised cross-validation) (default 0.002)")
     rc.add_argument("--r", type=penalty_exponent, default=1.0, help="penalty exponent r >= 0 (default 1)")
+    rc.add_argument("--zonal", action="store_true",
+                    help="fit only the s = 0 harmonics: the object is known to be a body of revolution about its "
+                         "body z axis (then the fitted spec has a triangular form and `nhgen plan` can use the "
+                         "triangular planner on it)")
     rc.add_argument("--name", default=None, type=spec_name,
                     help="spec name: a letter, then letters, digits or _ (default: the --out file's stem)")
     rc.add_argument("--out", default="object.yaml", metavar="FILE", type=output_file, help="spec file (default object.yaml)")

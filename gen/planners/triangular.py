@@ -576,10 +576,11 @@ def chart_error(k, x, xf):
     return float(np.max(np.abs(d)))
 
 
-def simulate_plan(k, x0, plan, p=None, rtol=1e-12, atol=1e-13, samples=25):
+def simulate_plan(k, x0, plan, p=None, rtol=1e-12, atol=1e-13, samples=25, input_map=None):
     """Independent check: integrate the generated ODE ẋ = G(x) L(x) w interval by interval
     with :func:`gen.planners.simulate.simulate` (DOP853, tight tolerances, the singular-set
-    events; the generated ``input_map`` as the feedback law), in the physical chart. A w_2
+    events; the generated ``input_map`` as the feedback law — or ``input_map(x) -> (m, 2)``,
+    another model's, to execute on ``k`` a plan made on an estimate), in the physical chart. A w_2
     interval that rolls over the pole is integrated in the continued chart with the pole
     condition unwatched (w_1 = 0 there, the w_2 column of L is regular) and folded back at
     its end. Returns ``(t, x)`` sampled along the plan, in the physical chart."""
@@ -587,7 +588,7 @@ def simulate_plan(k, x0, plan, p=None, rtol=1e-12, atol=1e-13, samples=25):
 
     pole = _pole_condition(k)
     iv = k.STATE.index(k.Z_STATE[1])
-    L = lambda y: k.input_map(y, p, check=False)  # noqa: E731
+    L = input_map or (lambda y: k.input_map(y, p, check=False))
     ts, xs = [0.0], [np.asarray(x0, float)]
     x, t0 = np.asarray(x0, float), 0.0
     v_plan = float(x[iv])  # the planner's (continued) elevation

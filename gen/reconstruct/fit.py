@@ -1,7 +1,8 @@
 """Regularised spherical-harmonic fit of a radius function (Bicchi et al. 1995, eq. (8)).
 
 Minimises  J(f) = (1/k) Σ_i (ρ_i − Σ_ls f_ls Y_ls(u_i, v_i))² + λ Σ_ls [l(l+1)]^r f_ls²
-over all (l, s) with l ≤ N (s ≠ 0 included). Scaling: k·J = ‖y − A f‖² + kλ‖D f‖² with
+over all (l, s) with l ≤ N (s ≠ 0 included; ``zonal=True`` keeps only s = 0, for an object known
+to be a body of revolution about the body z axis — what the triangular planner needs). Scaling: k·J = ‖y − A f‖² + kλ‖D f‖² with
 D = diag([l(l+1)]^{r/2}), so the minimiser solves the stacked least-squares problem
 [A; √(kλ) D] f ≈ [y; 0], solved with ``np.linalg.lstsq`` (SVD) — never the normal equations
 (XᵀX + λkD)⁻¹Xᵀy, whose condition number is the square. Y_ls is nhgen's basis
@@ -45,6 +46,7 @@ class Fit:
     k: int
     coverage: dict = field(default_factory=dict)
     gcv: dict | None = None
+    zonal: bool = False  # only the s = 0 harmonics were fitted (index lists them)
 
     def as_dict(self) -> dict:
         return {(l, s): float(f) for (l, s), f in zip(self.index, self.coefficients)}
@@ -52,11 +54,23 @@ class Fit:
     def radius(self, u, v):
         shape = np.broadcast_shapes(np.shape(u), np.shape(v))
         u, v = np.broadcast_to(u, shape), np.broadcast_to(v, shape)
-        return (design_matrix(u, v, self.degree) @ self.coefficients).reshape(shape)
+        A = design_matrix(u, v, self.degree)[:, _columns(self.degree, self.index)]
+        return (A @ self.coefficients).reshape(shape)
 
 
-def penalty_root(degree: int, r: float) -> np.ndarray:
-    return np.array([(l * (l + 1.0)) ** (r / 2) for l, _ in indices(degree)])
+def fitted_indices(degree: int, zonal: bool = False) -> list[tuple[int, int]]:
+    """The (l, s) fitted: all of :func:`indices`, or only s = 0 when ``zonal``."""
+    return [(l, s) for l, s in indices(degree) if not zonal or s == 0]
+
+
+def _columns(degree: int, index) -> list[int]:
+    """Positions of ``index`` among the columns of ``design_matrix(..., degree)``."""
+    every = {ls: i for i, ls in enumerate(indices(degree))}
+    return [every[ls] for ls in index]
+
+
+def penalty_root(index, r: float) -> np.ndarray:
+    return np.array([(l * (l + 1.0)) ** (r / 2) for l, _ in index])
 
 
 def coverage(u, v) -> dict:
@@ -74,7 +88,7 @@ def coverage(u, v) -> dict:
             "untouched": empty_bands, "hit": hit}
 
 
-def _check(u, v, rho, degree):
+def _check(u, v, rho, degree, count):
     u, v, rho = (np.asarray(a, dtype=float).ravel() for a in (u, v, rho))
     if not (u.shape == v.shape == rho.shape):
         raise FitError(f"u, v, rho must have the same length; got {u.size}, {v.size}, {rho.size}")
@@ -82,7 +96,6 @@ def _check(u, v, rho, degree):
         bad = ~np.isfinite(a)
         if np.any(bad):
             raise FitError(f"point {int(np.argmax(bad))} has a non-finite {name} (NaN or inf)")
-    count = (degree + 1) ** 2
     if u.size < count:
         raise FitError(f"too few points: {u.size} for {count} coefficients (degree {degree}); "
                        f"need at least {count}, explore longer or lower --degree")
@@ -128,18 +141,20 @@ def _gcv(Q_y, R, yy, Dh, k):
                             "grid_log10_lambda": grid.tolist(), "grid_score": values}
 
 
-def fit(u, v, rho, degree: int = DEFAULT_DEGREE, lam=DEFAULT_LAMBDA, r: float = DEFAULT_R) -> Fit:
-    """Fit ``ρ(u, v)`` (orthonormal nhgen harmonics, l ≤ degree); ``lam`` a number ≥ 0 or "gcv"."""
-    u, v, rho = _check(u, v, rho, degree)
+def fit(u, v, rho, degree: int = DEFAULT_DEGREE, lam=DEFAULT_LAMBDA, r: float = DEFAULT_R,
+        zonal: bool = False) -> Fit:
+    """Fit ``ρ(u, v)`` (orthonormal nhgen harmonics, l ≤ degree; only s = 0 if ``zonal``);
+    ``lam`` a number ≥ 0 or "gcv"."""
+    index = fitted_indices(degree, zonal)
+    u, v, rho = _check(u, v, rho, degree, len(index))
     k = u.size
-    index = indices(degree)
-    A = design_matrix(u, v, degree)
+    A = design_matrix(u, v, degree)[:, _columns(degree, index)]
     missing = _undetermined(A, index)
     if missing:
         raise FitError("degenerate coverage: the data cannot determine " + ", ".join(missing[:12])
                        + (f" and {len(missing) - 12} more" if len(missing) > 12 else "")
                        + "; explore more of the sphere or lower --degree")
-    Dh = penalty_root(degree, r)
+    Dh = penalty_root(index, r)
     gcv = None
     if lam == "gcv":
         Q, Rq = np.linalg.qr(A)
@@ -156,4 +171,4 @@ def fit(u, v, rho, degree: int = DEFAULT_DEGREE, lam=DEFAULT_LAMBDA, r: float = 
     B = Hinv_half @ (AV.T @ AV) @ Hinv_half.T
     sigma = np.sqrt(np.clip(np.diag(B) * s2, 0, None))
     return Fit(degree, lam, r, index, f, sigma, float(np.sqrt(np.mean(residual ** 2))), dof, k,
-               coverage(u, v), gcv)
+               coverage(u, v), gcv, zonal)

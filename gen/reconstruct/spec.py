@@ -33,7 +33,8 @@ def spec_text(name: str, fit, source: str, drift=None) -> str:
     if not NAME.fullmatch(name):
         raise ValueError(f"expected a spec name (a letter, then letters, digits or _, at most 64); got {name!r}")
     desc = (f"Reconstructed by nhgen reconstruct from {source}: regularised spherical-harmonic fit "
-            "(orthonormal, no Condon-Shortley phase). " + " ".join(line + "." for line in summary(fit, drift)))
+            f"(orthonormal, no Condon-Shortley phase{', zonal: s = 0 only' if fit.zonal else ''}). "
+            + " ".join(line + "." for line in summary(fit, drift)))
     if len(desc) > MAX_DESCRIPTION_CHARS:
         desc = desc[:MAX_DESCRIPTION_CHARS - 20] + " … (truncated)"
     coefficients = "\n".join(f"    f_{l}_{s}: {f:.12g}" for (l, s), f in zip(fit.index, fit.coefficients))
