@@ -333,14 +333,19 @@ def cmd_plan(args) -> int:
     if method is None:
         return EXIT_BAD_INPUT
     options = {"T": args.T, "variant": args.variant, "progress": _progress(args.quiet)}
+    truth = None
+    if args.execute_on:  # before planning: a wrong TRUE_SPEC costs no work
+        truth = _true_kernels(args, k)
+        if truth is None:
+            return EXIT_BAD_INPUT
     try:
         plan = PLANNERS[method].plan(k, x0, xf, options)
     except Exception as err:  # PlanningError, SingularityError: say what and where
         print(f"nhgen: planning failed: {err}", file=sys.stderr)
         return EXIT_FAILED
     plan.for_problem(spec.name, k.STATE, x0, xf)
-    if args.execute_on:
-        status = _execute_on(args, spec, k, x0, xf, plan, options)
+    if truth is not None:
+        status = _execute_on(args, spec, k, truth, x0, xf, plan, options)
         if status != EXIT_OK:
             return status
 
@@ -355,21 +360,28 @@ def cmd_plan(args) -> int:
     return _finish(args, plan, plot)
 
 
-def _execute_on(args, spec, k, x0, xf, plan, options) -> int:
-    """``plan --execute-on TRUE``: run the plan on TRUE's kernels and replan (on SPEC's) from the
-    reached state until the goal error there is below --tol; the rounds go into plan.json."""
-    from gen.planners.execute import close_loop, nearest_goal
-    from gen.planners.registry import PLANNERS
+def _true_kernels(args, k):
+    """``(spec, kernels)`` of ``plan --execute-on TRUE``, or None after saying why not."""
     from gen.spec import load_spec
 
     true_spec = load_spec(args.execute_on)
     if _not_for_kind(true_spec, "plan"):
-        return EXIT_BAD_INPUT
+        return None
     _, true_k = _kernels_for(true_spec, args.execute_on, args.output, args.quiet)
     if (tuple(true_k.STATE), tuple(true_k.INPUTS)) != (tuple(k.STATE), tuple(k.INPUTS)):
         print(f"nhgen: --execute-on {args.execute_on}: its state {true_k.STATE} and inputs {true_k.INPUTS} differ "
               f"from {args.spec}'s {k.STATE}, {k.INPUTS}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return None
+    return true_spec, true_k
+
+
+def _execute_on(args, spec, k, truth, x0, xf, plan, options) -> int:
+    """``plan --execute-on TRUE``: run the plan on TRUE's kernels and replan (on SPEC's) from the
+    reached state until the goal error there is below --tol; the rounds go into plan.json."""
+    from gen.planners.execute import close_loop, nearest_goal
+    from gen.planners.registry import PLANNERS
+
+    true_spec, true_k = truth
     first = [plan]
 
     def plan_from(x):
@@ -573,14 +585,16 @@ def cmd_reconstruct(args) -> int:
     from gen.reconstruct.reckon import dead_reckon
     from gen.reconstruct.spec import spec_text, summary
 
-    outputs = [("--out", args.out)] + ([("--plot", args.plot)] if args.plot else [])
+    outputs = [("--out", args.out)] + [(o, p) for o, p in (("--plot", args.plot), ("--grid", args.grid)) if p]
     for option, path in outputs:
         if same_file(path, args.data):
             print(f"nhgen: {option} {path} is the data file itself; choose another output file", file=sys.stderr)
             return EXIT_BAD_INPUT
-    if args.plot and same_file(args.plot, args.out):
-        print(f"nhgen: --plot and --out are the same file ({args.out})", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    for i, (first, a) in enumerate(outputs):
+        for second, b in outputs[i + 1:]:
+            if same_file(a, b):
+                print(f"nhgen: {first} and {second} are the same file ({a})", file=sys.stderr)
+                return EXIT_BAD_INPUT
     name = args.name or Path(args.out).stem.replace("-", "_")
     try:
         spec_name(name)
@@ -625,6 +639,19 @@ def cmd_reconstruct(args) -> int:
         with atomic_path(args.plot) as tmp:
             plot_fit(tmp, result, points.points, {(l, s): f for l, s, f in true["coefficients"]} if true else None)
         print(f"plot written to {args.plot}")
+    if args.grid:
+        from gen.reconstruct.plot import GRID_DEGREES, GRID_LAMBDAS, plot_grid
+
+        try:
+            fits = {(N, lam): fit(points.u, points.v, points.rho, N, lam, args.r, zonal=args.zonal)
+                    for N in GRID_DEGREES for lam in GRID_LAMBDAS}
+        except FitError as err:
+            print(f"nhgen: --grid: {err}; the spec was written", file=sys.stderr)
+            return EXIT_FAILED
+        with atomic_path(args.grid) as tmp:
+            plot_grid(tmp, fits, points.u, points.v, points.rho,
+                      {(l, s): f for l, s, f in true["coefficients"]} if true else None)
+        print(f"grid of fits written to {args.grid}")
     return EXIT_OK
 
 
@@ -879,6 +906,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="spec name: a letter, then letters, digits or _ (default: the --out file's stem)")
     rc.add_argument("--out", default="object.yaml", metavar="FILE", type=output_file, help="spec file (default object.yaml)")
     rc.add_argument("--plot", metavar="FILE.png", type=plot_file, help="also plot the fit (like Fig. 4 of the paper)")
+    rc.add_argument("--grid", metavar="FILE.png", type=plot_file,
+                    help="also plot fits over N = 5, 7, 9 and lambda = 2e-5, 2e-3, 5e-2 (meridian profiles "
+                         "with the data and, when known, the true surface): the trade-off of the paper's Fig. 4")
     rc.set_defaults(func=cmd_reconstruct)
     return parser
 

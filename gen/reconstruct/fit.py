@@ -1,11 +1,12 @@
 """Regularised spherical-harmonic fit of a radius function (Bicchi et al. 1995, eq. (8)).
 
 Minimises  J(f) = (1/k) Σ_i (ρ_i − Σ_ls f_ls Y_ls(u_i, v_i))² + λ Σ_ls [l(l+1)]^r f_ls²
-over all (l, s) with l ≤ N (s ≠ 0 included; ``zonal=True`` keeps only s = 0, for an object known
-to be a body of revolution about the body z axis — what the triangular planner needs). Scaling: k·J = ‖y − A f‖² + kλ‖D f‖² with
-D = diag([l(l+1)]^{r/2}), so the minimiser solves the stacked least-squares problem
-[A; √(kλ) D] f ≈ [y; 0], solved with ``np.linalg.lstsq`` (SVD) — never the normal equations
-(XᵀX + λkD)⁻¹Xᵀy, whose condition number is the square. Y_ls is nhgen's basis
+over all (l, s) with l ≤ N (s ≠ 0 included; ``zonal=True`` keeps only s = 0, for an object
+known to be a body of revolution about the body z axis — what the triangular planner needs).
+Scaling: k·J = ‖y − A f‖² + kλ‖D f‖² with D = diag([l(l+1)]^{r/2}), so the minimiser solves the stacked least-squares problem
+[A; √(kλ) D] f ≈ [y; 0]. It is reduced by a QR of [A | y] (Householder, built in row chunks) to
+[R; √(kλ) D] f ≈ [Qᵀy; 0], M × M, and solved with ``np.linalg.lstsq`` (SVD) — never the normal
+equations (AᵀA + λkD²)⁻¹Aᵀy, whose condition number is the square. Y_ls is nhgen's basis
 (:mod:`gen.reconstruct.harmonics`). ``lam="gcv"`` chooses λ by generalised cross-validation
 GCV(λ) = k ‖y − A f_λ‖² / (k − tr H_λ)² computed from the SVD of the stacked (R; √(kλ) D)
 after one QR of A.
@@ -26,7 +27,8 @@ from .harmonics import design_matrix, indices
 
 DEFAULT_DEGREE, DEFAULT_LAMBDA, DEFAULT_R = 9, 0.002, 1.0
 RANK_TOL = 1e-9  # σ_min/σ_max of A below which a coefficient is "not determined by the data"
-COVERAGE_BANDS, COVERAGE_SECTORS = 12, 24  # equal-area cells: bands in sin v × sectors in u
+COVERAGE_BANDS, COVERAGE_SECTORS = 12, 24
+CHUNK = 20_000  # rows of the design matrix built at a time (20 000 × 100 doubles = 16 MB)  # equal-area cells: bands in sin v × sectors in u
 
 
 class FitError(ValueError):
@@ -105,9 +107,10 @@ def _check(u, v, rho, degree, count):
     return u, v, rho
 
 
-def _undetermined(A, index) -> list:
-    """Coefficients the data do not determine: the big entries of A's numerical null space."""
-    _, sv, Vt = np.linalg.svd(A, full_matrices=False)
+def _undetermined(R, index) -> list:
+    """Coefficients the data do not determine: the big entries of the numerical null space
+    of the design matrix A (R of A's QR has A's singular values and right vectors)."""
+    _, sv, Vt = np.linalg.svd(R, full_matrices=False)
     null = Vt[sv < RANK_TOL * sv[0]]
     if not len(null):
         return []
@@ -115,9 +118,25 @@ def _undetermined(A, index) -> list:
     return [f"f_{l}_{s}" for (l, s), w in zip(index, weight) if w > 0.3]
 
 
-def _solve(A, y, Dh, k, lam):
-    S = np.vstack([A, np.sqrt(k * lam) * np.diag(Dh)]) if lam > 0 else A
-    rhs = np.concatenate([y, np.zeros(len(Dh))]) if lam > 0 else y
+def _reduce(u, v, rho, degree, columns, chunk=CHUNK):
+    """``(R, z, rest)`` with A = QR (R upper triangular M × M), z = Qᵀy and rest = ‖y‖² − ‖z‖²,
+    from the QR of [A | y] built ``chunk`` rows at a time (each step the QR of the previous
+    triangle stacked on the next rows: memory O(chunk·M), never the k × M design matrix;
+    Householder throughout, so as stable as one QR of the whole)."""
+    M = len(columns)
+    T = np.zeros((0, M + 1))
+    for start in range(0, u.size, chunk):
+        rows = slice(start, start + chunk)
+        block = np.column_stack([design_matrix(u[rows], v[rows], degree)[:, columns], rho[rows]])
+        T = np.linalg.qr(np.vstack([T, block]), mode="r")
+    T = np.vstack([T, np.zeros((M + 1 - len(T), M + 1))]) if len(T) < M + 1 else T
+    return T[:M, :M], T[:M, M], float(T[M, M] ** 2)
+
+
+def _solve(R, z, Dh, k, lam):
+    """The minimiser of ‖z − R f‖² + kλ‖D f‖² (= of the stacked problem on A, y)."""
+    S = np.vstack([R, np.sqrt(k * lam) * np.diag(Dh)]) if lam > 0 else R
+    rhs = np.concatenate([z, np.zeros(len(Dh))]) if lam > 0 else z
     f, *_ = np.linalg.lstsq(S, rhs, rcond=None)
     return f, S
 
@@ -144,12 +163,13 @@ def _gcv(Q_y, R, yy, Dh, k):
 def fit(u, v, rho, degree: int = DEFAULT_DEGREE, lam=DEFAULT_LAMBDA, r: float = DEFAULT_R,
         zonal: bool = False) -> Fit:
     """Fit ``ρ(u, v)`` (orthonormal nhgen harmonics, l ≤ degree; only s = 0 if ``zonal``);
-    ``lam`` a number ≥ 0 or "gcv"."""
+    ``lam`` a number ≥ 0 or "gcv". Everything after one chunked QR of [A | y] works on the
+    M × M triangle R (M coefficients), so k = 10⁶ points cost one pass over the data."""
     index = fitted_indices(degree, zonal)
     u, v, rho = _check(u, v, rho, degree, len(index))
     k = u.size
-    A = design_matrix(u, v, degree)[:, _columns(degree, index)]
-    missing = _undetermined(A, index)
+    R, z, rest = _reduce(u, v, rho, degree, _columns(degree, index))
+    missing = _undetermined(R, index)
     if missing:
         raise FitError("degenerate coverage: the data cannot determine " + ", ".join(missing[:12])
                        + (f" and {len(missing) - 12} more" if len(missing) > 12 else "")
@@ -157,18 +177,16 @@ def fit(u, v, rho, degree: int = DEFAULT_DEGREE, lam=DEFAULT_LAMBDA, r: float = 
     Dh = penalty_root(index, r)
     gcv = None
     if lam == "gcv":
-        Q, Rq = np.linalg.qr(A)
-        lam, gcv = _gcv(Q.T @ rho, Rq, float(rho @ rho), Dh, k)
+        lam, gcv = _gcv(z, R, float(z @ z) + rest, Dh, k)
     lam = float(lam)
-    f, S = _solve(A, rho, Dh, k, lam)
-    residual = rho - A @ f
+    f, S = _solve(R, z, Dh, k, lam)
+    rss = float(np.sum((z - R @ f) ** 2)) + rest  # ‖y − A f‖² = ‖z − R f‖² + ‖(I − QQᵀ) y‖²
     # covariance of the regularised estimate: H⁻¹ AᵀA H⁻¹ σ², H = SᵀS = AᵀA + kλD², via S's SVD
     _, sv, Vt = np.linalg.svd(S, full_matrices=False)
     Hinv_half = Vt.T / sv  # H⁻¹ = Hinv_half Hinv_halfᵀ
-    AV = A @ Hinv_half
-    dof = float(np.sum(AV * AV))  # tr(A H⁻¹ Aᵀ)
-    s2 = float(residual @ residual) / max(k - dof, 1.0)
-    B = Hinv_half @ (AV.T @ AV) @ Hinv_half.T
+    RV = R @ Hinv_half  # AᵀA = RᵀR
+    dof = float(np.sum(RV * RV))  # tr(A H⁻¹ Aᵀ)
+    s2 = rss / max(k - dof, 1.0)
+    B = Hinv_half @ (RV.T @ RV) @ Hinv_half.T
     sigma = np.sqrt(np.clip(np.diag(B) * s2, 0, None))
-    return Fit(degree, lam, r, index, f, sigma, float(np.sqrt(np.mean(residual ** 2))), dof, k,
-               coverage(u, v), gcv, zonal)
+    return Fit(degree, lam, r, index, f, sigma, float(np.sqrt(rss / k)), dof, k, coverage(u, v), gcv, zonal)

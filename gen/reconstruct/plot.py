@@ -51,3 +51,46 @@ def plot_fit(path, fit, points, true_coefficients=None, title="", max_points=300
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+GRID_DEGREES, GRID_LAMBDAS = (5, 7, 9), (2e-5, 2e-3, 5e-2)
+
+
+def plot_grid(path, fits, u, v, rho, true_coefficients=None, slab=0.05):
+    """Seed 000 Fig. 4's trade-off: one panel per fit of ``fits`` {(N, λ): Fit}, rows N, columns
+    λ, each the meridian profile ρ(v) at u = 0 of the fit (and of the true surface when
+    known), with the data points within ``slab`` rad of that meridian; titled with the RMS
+    radial error against the truth (or the RMS residual on the data)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    degrees = sorted({N for N, _ in fits})
+    lambdas = sorted({lam for _, lam in fits})
+    fig, axes = plt.subplots(len(degrees), len(lambdas), figsize=(3.6 * len(lambdas), 2.8 * len(degrees)),
+                             sharex=True, sharey=True, squeeze=False)
+    near = np.abs((u + np.pi) % (2 * np.pi) - np.pi) < slab
+    grid = np.linspace(-np.pi / 2, np.pi / 2, 241)
+    rng = np.random.default_rng(0)
+    su, sv = rng.uniform(-np.pi, np.pi, 20000), np.arcsin(rng.uniform(-1, 1, 20000))
+    for i, N in enumerate(degrees):
+        for j, lam in enumerate(lambdas):
+            ax, F = axes[i, j], fits[N, lam]
+            ax.plot(np.degrees(v[near]), rho[near], ".", ms=1.5, color="tab:red", alpha=0.4, label="data (u ≈ 0)")
+            if true_coefficients:
+                ax.plot(np.degrees(grid), radius(true_coefficients, 0 * grid, grid), "k--", lw=1, label="true")
+                rms = float(np.sqrt(np.mean((F.radius(su, sv) - radius(true_coefficients, su, sv)) ** 2)))
+                what = f"RMS error {rms:.2g}"
+            else:
+                what = f"RMS residual {F.rms_residual:.2g}"
+            ax.plot(np.degrees(grid), F.radius(0 * grid, grid), color="tab:blue", lw=1.2, label="fit")
+            ax.set_title(f"N = {N}, λ = {lam:g}: {what}", fontsize=9)
+            if i == len(degrees) - 1:
+                ax.set_xlabel("elevation v (deg)")
+            if j == 0:
+                ax.set_ylabel("ρ at u = 0")
+    axes[0, 0].legend(fontsize=7, loc="lower center")
+    fig.suptitle("fits over (N, λ): small λ follows the noise, small N under-fits, large λ over-rounds")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
