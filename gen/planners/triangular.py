@@ -586,10 +586,11 @@ def chart_error(k, x, xf):
     return float(np.max(np.abs(d)))
 
 
-def simulate_plan(k, x0, plan, p=None, rtol=1e-12, atol=1e-13, samples=25):
+def simulate_plan(k, x0, plan, p=None, rtol=1e-12, atol=1e-13, samples=25, input_map=None):
     """Independent check: integrate the generated ODE ẋ = G(x) L(x) w interval by interval
     with :func:`gen.planners.simulate.simulate` (DOP853, tight tolerances, the singular-set
-    events; the generated ``input_map`` as the feedback law), in the physical chart. A w_2
+    events; the generated ``input_map`` as the feedback law — or ``input_map(x) -> (m, 2)``,
+    another model's, to execute on ``k`` a plan made on an estimate), in the physical chart. A w_2
     interval that rolls over the pole is integrated in the continued chart with the pole
     condition unwatched (w_1 = 0 there, the w_2 column of L is regular) and folded back at
     its end. Returns ``(t, x)`` sampled along the plan, in the physical chart."""
@@ -608,7 +609,8 @@ def simulate_plan(k, x0, plan, p=None, rtol=1e-12, atol=1e-13, samples=25):
             crossing = _crossings(v_plan, [0.0, lam], plan.T) > 0
             v_plan += lam * plan.T
             skip = (pole,) if crossing and pole is not None else ()
-        traj = simulate(k, x, [(plan.T, w)], p, rtol=rtol, atol=atol, feedback="input_map", skip_conditions=skip,
+        traj = simulate(k, x, [(plan.T, w)], p, rtol=rtol, atol=atol, feedback=input_map or "input_map",
+                        skip_conditions=skip,
                         watch_minima=False)
         pick = np.linspace(0, len(traj.t) - 1, min(samples, len(traj.t))).astype(int)[1:]
         ts += list(t0 + traj.t[pick])
