@@ -1,6 +1,8 @@
 """Kernels of a grasp: the bottom stratum's system (``vector_fields``, ``rhs``, domain,
 forms, as a rolling module), then per stratum ``vector_fields_<S>`` with the column labels in
-``STRATA``, and ``lift_fields`` (column i lifts finger i)."""
+``STRATA``, ``lift_fields`` (column i lifts finger i), ``extended_fields`` (eq. (14)), the
+CFS equations ``phall_rhs_m<m>`` of the fingers' extended systems (see ``FINGER_LIE``) and each
+finger's block of the extended fields ``finger_fields_<f>``."""
 
 from __future__ import annotations
 
@@ -65,11 +67,25 @@ def build_module(spec, progress=None, force=False):
                         f"{len(gs.fingers)})."))
     from .extended import extended_system
 
+    def make_cfs(name, args, matrix, shape, doc):
+        return Kernel(name, args, matrix, shape, "hdot", doc)
+
     ext = extended_system(gs, spec, progress=progress)
     kernels.append(make("extended_fields", ext.fields, (gs.n, len(ext.labels)),
                         "Extended stratified system on S_B (Goodwine n.d.-a, eq. (14)): columns labelled by "
                         "EXTENDED_FIELDS — S_B's fields, chosen fields of higher strata ('S:input'), "
                         f"then Lie brackets (fictitious inputs). Shape (..., {gs.n}, {len(ext.labels)})."))
+    finger_lie, cfs = finger_cfs(ext, gs, {f.name: f.contact for f in spec.fingers}, make_cfs, progress)
+    kernels += cfs
+    for i, finger in enumerate(gs.fingers):
+        # a finger's fields act on its own contact rows only: the planners flow them on those
+        basis = finger_lie[finger]["basis"]
+        block = ext.fields[5 * i:5 * i + 5, [ext.labels.index(label) for label in basis]]
+        kernels.append(make(f"finger_fields_{finger}", block, (5, len(basis)),
+                            f"Finger {finger}'s extended fields on its own contact coordinates "
+                            f"({', '.join(s.name for s in gs.states[5 * i:5 * i + 5])}; the other rows of "
+                            f"these EXTENDED_FIELDS columns are zero): columns FINGER_LIE[{finger!r}]['basis']. "
+                            f"Shape (..., 5, {len(basis)})."))
     strata = {s.name: {"contacts": list(s.stratum.contacts), "lifted": list(s.stratum.lifted),
                        "inputs": list(s.inputs)} for s in gs.strata}
     constants = {**module.constants, "FINGERS": list(gs.fingers), "STRATA": strata,
@@ -78,8 +94,57 @@ def build_module(spec, progress=None, force=False):
                  "EXTENDED_DIMENSION": ext.dimension,
                  "FRICTION": _value(spec.friction, gs), "TORSION": _value(spec.torsion, gs),
                  "CONTACT_MODELS": {f.name: f.contact for f in spec.fingers},
-                 "OBJECT_SURFACE": spec.object.kind}
+                 "OBJECT_SURFACE": spec.object.kind, "FINGER_LIE": finger_lie}
     module = KernelModule(module.name, module.description, module.state, module.inputs, module.params,
                           module.domain, tuple(kernels), module.spec_hash, module.metadata, constants,
                           kind="grasp")
     return module, ()
+
+
+def finger_cfs(ext, gs, models, make_cfs, progress=None):
+    """``(FINGER_LIE, kernels)``: per finger the generators of its extended system (its S_B
+    rolling inputs, then its higher-strata inputs, as EXTENDED_FIELDS labels) and its basis
+    (those generators, then its brackets), the P. Hall basis of depth 2 on its generators
+    and the BASIS_INDEX of its basis there; one ``phall_rhs_m<m>`` kernel (the CFS equation
+    ḣ = A(h) v, gen.lie.cfs) per number m of generators.
+
+    A finger's extended fields act on its own five contact coordinates only and depend on
+    them only, so each finger's CFS equation is that of its own free nilpotent algebra (the
+    pose's fields commute with every finger's)."""
+    from ..contact.models import input_names
+    from ..ir import AUXILIARY, Argument
+    from ..lie.cfs import cfs_matrix
+    from ..lie.hall import HallBasis
+    from ..symbols import symbol
+    from .system import LIFTED_MODEL
+
+    out, kernels = {}, {}
+    for finger in gs.fingers:
+        rolling = {f"{name}_{finger}" for name in input_names(models[finger], False)}
+        lifted = {f"{name}_{finger}" for name in LIFTED_MODEL}
+        generators = [label for label in ext.labels[:ext.real] if label in rolling]
+        generators += [label for label in ext.labels[:ext.real] if label.split(":")[-1] in lifted and ":" in label]
+        names = [label.split(":")[-1] for label in generators]
+        brackets = [label for label in ext.labels[ext.real:]
+                    if label[0] == "[" and all(part in names for part in label[1:-1].split(","))]
+        basis = HallBasis(len(generators), 2)
+        index = list(range(len(generators)))
+        for label in brackets:
+            left, right = label[1:-1].split(",")
+            index.append(basis.find(f"[g{names.index(left) + 1},g{names.index(right) + 1}]"))
+        m = len(generators)
+        out[finger] = {"generators": generators, "basis": generators + brackets,
+                       "hall_basis": list(basis.labels), "basis_index": index, "phall_rhs": f"phall_rhs_m{m}"}
+        if m not in kernels:
+            h = Argument("h", tuple(symbol(f"h{i + 1}") for i in range(len(basis))),
+                         "backward P. Hall coordinates, last axis in FINGER_LIE[f]['hall_basis'] order", AUXILIARY)
+            v = Argument("v", tuple(symbol(f"v{i + 1}") for i in range(len(basis))),
+                         "fictitious inputs, last axis in FINGER_LIE[f]['hall_basis'] order (zero outside "
+                         "its basis_index)", AUXILIARY)
+            A = cfs_matrix(basis, h.symbols, progress)
+            kernels[m] = make_cfs(
+                f"phall_rhs_m{m}", (h, v), A * sympy.Matrix(v.symbols), (len(basis),),
+                f"Chen–Fliess–Sussmann equation ḣ = A(h) v of S = e^{{h_s B_s}} ⋯ e^{{h_1 B_1}} in the free "
+                f"nilpotent Lie algebra of order 2 on {m} generators (a finger's extended system, "
+                f"FINGER_LIE; docs/theory.md §5). Shape (..., {len(basis)}).")
+    return out, list(kernels.values())

@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-__all__ = ["ForceClosureLost", "primitive_wrenches", "closure_margin", "grasp_contacts", "grasp_margin",
-           "check_force_closure"]
+__all__ = ["ForceClosureLost", "primitive_wrenches", "primitive_wrenches_batch", "closure_margin",
+           "grasp_contacts", "grasp_margin", "check_force_closure", "ClosureWatch"]
 
 
 class ForceClosureLost(ValueError):
@@ -94,3 +94,89 @@ def check_force_closure(k, states, strata, p=None, edges=8) -> float:
             raise ForceClosureLost(i, stratum, margin)
         worst = min(worst, margin)
     return float(worst)
+
+
+def _cross(a, b):
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1], a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
+def primitive_wrenches_batch(points, normals, mu, soft, torsion=0.0, edges=8) -> np.ndarray:
+    """:func:`primitive_wrenches` of S grasps at once: points, normals (S, F, 3) → (S, K, 6),
+    the same wrenches in the same order."""
+    P, Nn = np.asarray(points, float), np.asarray(normals, float)
+    Nn = Nn / np.linalg.norm(Nn, axis=-1, keepdims=True)
+    rho = np.maximum(np.max(np.linalg.norm(P, axis=-1), axis=-1), 1e-300)[:, None, None, None]  # (S,1,1,1)
+    helper = np.where((np.abs(Nn[..., 0]) < 0.9)[..., None], np.array([1.0, 0, 0]), np.array([0, 1.0, 0]))
+    t1 = _cross(Nn, helper)
+    t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
+    t2 = _cross(Nn, t1)
+    theta = np.arange(edges) * 2 * np.pi / edges
+    force = Nn[:, :, None] + mu * (np.cos(theta)[None, None, :, None] * t1[:, :, None]
+                                  + np.sin(theta)[None, None, :, None] * t2[:, :, None])  # (S, F, E, 3)
+    cone = np.concatenate([force, _cross(P[:, :, None], force) / rho], axis=-1)  # (S, F, E, 6)
+    S, F = P.shape[:2]
+    soft = np.asarray(list(soft), bool)
+    if torsion > 0 and soft.any():
+        twist = np.stack([np.concatenate([Nn, (_cross(P, Nn) + sign * torsion * Nn) / rho[:, :, 0]], axis=-1)
+                          for sign in (1.0, -1.0)], axis=2)  # (S, F, 2, 6)
+        blocks = [np.concatenate([cone[:, f], twist[:, f]], axis=1) if soft[f] else cone[:, f] for f in range(F)]
+        return np.concatenate(blocks, axis=1)
+    return cone.reshape(S, F * edges, 6)
+
+
+class ClosureWatch:
+    """Force closure along a plan, at every sampled state, with few convex hulls.
+
+    The margin is the Ferrari–Canny ε = min over unit u of max_k u·w_k (the support function of
+    the wrench hull at its minimum), so moving every primitive wrench by at most δ changes it
+    by at most δ. Per stratum a *reference* (wrenches, exact margin, contact coordinates) is kept; a sampled state
+    whose wrenches are within δ of the reference's has margin >= reference − δ, and only when
+    that bound falls below ``keep`` × the reference is the exact margin computed there (it
+    becomes the new reference). States whose in-contact coordinates equal the reference's (the
+    contacts did not move: lifts, slides, the object's own motion) have its margin. :meth:`check` returns the worst lower bound over its states
+    and raises :class:`ForceClosureLost` at an exact margin <= 0.
+    """
+
+    def __init__(self, k, p=None, edges=8, keep=0.5):
+        self.k, self.p, self.edges, self.keep = k, p, edges, keep
+        self.refs: dict = {}
+        self.exact = 0  # convex hulls computed
+        self.samples = 0  # states checked
+        rows = {f: [k.STATE.index(name) for name in k.STATE[5 * i:5 * i + 5]] for i, f in enumerate(k.FINGERS)}
+        self._rows = {s: sum((rows[f] for f in d["contacts"]), []) for s, d in k.STRATA.items()}
+
+    def wrenches(self, X, stratum) -> np.ndarray:
+        """(S, K, 6) primitive wrenches of ``stratum``'s contacts at the states X (S, n)."""
+        fingers = self.k.STRATA[stratum]["contacts"]
+        points = np.stack([np.asarray(getattr(self.k, f"position_object_at_{f}")(X, self.p)) for f in fingers], 1)
+        normals = np.stack([-np.asarray(getattr(self.k, f"frame_object_at_{f}")(X, self.p))[..., 2]
+                            for f in fingers], 1)
+        soft = [self.k.CONTACT_MODELS[f] == "soft_finger" for f in fingers]
+        return primitive_wrenches_batch(points, normals, self.k.FRICTION, soft, self.k.TORSION, self.edges)
+
+    def check(self, X, stratum, index=0) -> float:
+        """The worst margin bound over the states X (S, n) on ``stratum`` (``index``: the plan
+        position, for the error)."""
+        X = np.atleast_2d(np.asarray(X, float))
+        ref = self.refs.get(stratum)
+        rows = self._rows[stratum]
+        if ref is not None and np.array_equal(X[:, rows], np.broadcast_to(ref[2], (len(X), len(rows)))):
+            self.samples += len(X)  # the contacts have not moved since the reference: the same margin
+            return ref[1]
+        worst = np.inf
+        for x, w in zip(X, self.wrenches(X, stratum)):
+            self.samples += 1
+            ref = self.refs.get(stratum)
+            if ref is not None:
+                bound = ref[1] - float(np.max(np.linalg.norm(w - ref[0], axis=1)))
+                if bound >= self.keep * ref[1]:
+                    worst = min(worst, bound)
+                    continue
+            margin = closure_margin(w)
+            self.exact += 1
+            if margin <= 0:
+                raise ForceClosureLost(index, stratum, margin)
+            self.refs[stratum] = (w, margin, x[rows].copy())
+            worst = min(worst, margin)
+        return float(worst)

@@ -2,40 +2,59 @@
 
 Task: turn the object by ``angle`` about a palm-frame ``axis`` while every finger stays at its
 *station* (a fixed direction d_i in the palm frame, so the fingertips do not travel with the
-object: the fingers must gait). Stations: half the fingers at 30° from +axis, the others at 30°
-from −axis, spread in azimuth (away from the sphere chart's poles for the tested axes).
+object: the fingers must gait). Stations (:func:`stations`): half the fingers at
+``STATION_ANGLE`` from +axis, the others at that angle from −axis, spread in azimuth.
 
-1. Extended stratified system on S_B: the kernel ``extended_fields`` (eq. (14)).
-2. Nominal path γ on S_B: the object's orientation ``q(t) = exp(t·angle·axis/2) ⊗ q0``;
-   each finger's object coordinates α_o at the point of the object facing its station; α_f
-   and ψ held; gaps 0. Fictitious inputs: ``γ̇ = B(γ) v`` solved per segment, from the state
-   actually reached (so errors of earlier segments are corrected, not accumulated).
-3. The extended system here is nilpotent of order 2 per finger in the one bracket it uses,
-   and fields of different fingers and of the pose commute (disjoint states), so the backward
-   P. Hall coordinates of a segment of length Δ are ``h = v Δ`` to first order, and the
-   bracket's own coordinate is ``v_b Δ``.
-4. Actual controls per segment, by stratum: on S_B the object's twist and the rolling inputs
-   for Δ; then for each finger in turn lift (S_B → S_B∖i, by ``lift_height``), slide by
-   (v_x, v_y)Δ on S_B∖i, lower (eqs. (4)–(7): valid because eq. (5) holds); then for each soft
-   finger the bracket motion of eq. (11) for [omega_x, omega_y] with a = √|v_b Δ|.
-5. The flows are simulated stratum by stratum (``gen.planners.strata.flow``), force closure is
-   checked at every switch (``gen.planners.closure``), and a plan that loses it is refused.
+1. Extended stratified system on S_B: the kernel ``extended_fields`` (eq. (14)). Its fields
+   split: the object's twist V_po moves the pose only, and each finger's fields (its S_B
+   rolling inputs, its sliding inputs on the stratum where only it is lifted, its bracket)
+   act on its own five contact coordinates and depend on them only (``FINGER_LIE``). So the
+   pose and each finger are planned as separate systems whose flows commute.
+2. Nominal path γ on S_B, per segment (the object turns ``angle/segments``): the orientation
+   ``q(t) = exp(t·angle·axis/2) ⊗ q0``; each finger's object coordinates α_o at the object
+   point facing its station, α_f and ψ held; gaps 0. A segment's path for finger i starts at
+   the state actually reached: ``η(t) = η_nom(t) + (1 − t)(x_i − η_nom(0))``, t ∈ [0, 1].
+   Fictitious inputs ``v(t) = E_i(η(t))⁻¹ η̇(t)`` (E_i: the finger's 5×5 block of
+   ``extended_fields``).
+3. Backward P. Hall coordinates h(1) by integrating the CFS equation ``ḣ = A(h) v`` (the
+   generated ``phall_rhs_m<m>``, free nilpotent of order 2 on the finger's generators) from 0.
+4. Piecewise-constant controls realising h(1) on every coordinate of degree <= 2:
+   ``gen.planners.ls.realize_coordinates`` on the finger's view (bracket motions of eq. (11)
+   refined by Gauss–Newton in the free nilpotent group: exact there). Each single-input flow
+   becomes a step on its stratum: a rolling input on S_B (``roll``), a sliding input on S_B∖i
+   (``slide``) between a ``lift`` of the finger by ``lift_height`` and a ``lower`` (eqs.
+   (4)–(7): valid because eq. (5) holds; consecutive slides share one lift). The pose: one
+   ``move`` on S_B with the constant body twist that reaches the segment's orientation.
+5. The steps are simulated stratum by stratum on the generated kernels
+   (``gen.planners.strata.flow``). The finger systems are not nilpotent, so a pass ends
+   O(Δ³) off its target (~1e-4 for 3° segments); the next segment starts from the state
+   reached, and after the last one correction passes (straight paths to the goal, same
+   steps 2–5) run until the contact coordinates are within ``tol`` of the nominal goal.
 
-The object's orientation is moved only by V_po, whose fields commute with every contact
-field, so it ends at the target to integration tolerance whatever the contact errors are.
+Force closure is checked along every step (:class:`ClosureWatch`), clearance of the lifted
+finger on the offset surface along every slide; a plan that loses force closure is refused.
+The object's orientation is moved only by V_po, whose fields commute with every contact field,
+so it ends at the target to integration tolerance whatever the contact errors are.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
+from scipy.integrate import solve_ivp
 
-from .closure import grasp_margin
-from .strata import flow, lift, stratum_field
+from .closure import ClosureWatch, ForceClosureLost, grasp_margin
+from .ls import realize_coordinates
+from .motions import merge_flows
+from .strata import flow_samples, lift, stratum_field
 
-STATION_ANGLE = np.radians(30.0)
+STATION_ANGLE = np.radians(30.0)  # stations: this far from ±axis
 SEGMENT_ANGLE = np.radians(3.0)  # the object turns at most this much per segment (default)
+LIFT_HEIGHT = 0.1  # a lifted finger's gap (the clearance on the offset surface), in the spec's length unit
+CONTACT_TOL = 1e-10  # correction passes stop when every contact coordinate is this close to the goal
+CORRECTIONS = 4  # at most this many correction passes per finger after the last segment
 
 
 class GaitError(ValueError):
@@ -45,7 +64,7 @@ class GaitError(ValueError):
 @dataclass
 class GaitStep:
     stratum: str
-    kind: str  # move | lift | slide | lower | bracket
+    kind: str  # move (pose, S_B) | roll (S_B) | lift | slide (S_B∖i) | lower
     inputs: dict  # label → value (constant over the step)
     duration: float
     finger: str | None = None
@@ -65,8 +84,14 @@ class GaitPlan:
     worst_margin: float | None = None
     min_contacts: int | None = None
     lift_height: float = 0.0
-    margins: list = field(default_factory=list)
+    margins: list = field(default_factory=list)  # per step, the worst force-closure margin bound along it
     states: list = field(default_factory=list)  # x0, then the state after each step
+    contact_error_along: float | None = None  # max over segment ends of |contact coordinates − nominal|
+    correction_passes: int = 0
+    realisation_residual: float = 0.0  # max |h(flows) − h(1)| in the free nilpotent group
+    clearance: float | None = None  # min gap of a sliding finger over its sampled states
+    closure_hulls: int = 0  # exact margins computed (convex hulls)
+    closure_samples: int = 0  # states at which force closure was checked
 
 
 def quat_mul(a, b):
@@ -89,7 +114,9 @@ def quat_angle(a, b) -> float:
     return float(2 * np.arctan2(np.linalg.norm(d[1:]), abs(d[0])))  # well conditioned near 0
 
 
-def stations(axis, count):
+def stations(axis, count, station_angle=STATION_ANGLE):
+    """(count, 3) unit station directions in the palm frame: even fingers at ``station_angle``
+    from +axis, odd ones from −axis, spread in azimuth."""
     a = np.asarray(axis, float) / np.linalg.norm(axis)
     helper = np.array([1.0, 0, 0]) if abs(a[0]) < 0.9 else np.array([0, 1.0, 0])
     e1 = np.cross(a, helper)
@@ -99,7 +126,7 @@ def stations(axis, count):
     for i in range(count):
         side = 1.0 if i % 2 == 0 else -1.0
         phi = np.pi * i / max(count, 1) * 2 + (np.pi / 4 if side < 0 else 0.0)
-        d = side * np.cos(STATION_ANGLE) * a + np.sin(STATION_ANGLE) * (np.cos(phi) * e1 + np.sin(phi) * e2)
+        d = side * np.cos(station_angle) * a + np.sin(station_angle) * (np.cos(phi) * e1 + np.sin(phi) * e2)
         out.append(d / np.linalg.norm(d))
     return np.array(out)
 
@@ -109,120 +136,316 @@ def sphere_chart(d):
     return np.arcsin(np.clip(d[2], -1, 1)), np.arctan2(-d[1], d[0])
 
 
-def _unwrap(v, near):
-    return v + 2 * np.pi * np.round((near - v) / (2 * np.pi))
-
-
-def initial_state(k, axis):
+def initial_state(k, axis, station_angle=STATION_ANGLE):
     x = np.zeros(len(k.STATE))
     x[k.STATE.index("q_w")] = 1.0
-    for i, d in enumerate(stations(axis, len(k.FINGERS))):
+    for i, d in enumerate(stations(axis, len(k.FINGERS), station_angle)):
         x[5 * i + 2], x[5 * i + 3] = sphere_chart(d)
     return x
 
 
-def plan_gait(k, axis, angle, segments=None, lift_height=0.1, x0=None, p=None, check=True, say=None,
-              rtol=1e-12, atol=1e-13):
-    """Plan and simulate a gait turning the object by ``angle`` (rad) about ``axis``."""
+# --------------------------------------------------------------------------------------
+# A finger's extended system as a module of its own (for gen.planners.ls)
+
+_VIEWS: dict = {}
+
+
+def finger_view(k, finger):
+    """Finger ``finger``'s extended system in the shape :mod:`gen.planners.ls` reads:
+    ``HALL_BASIS``, ``BASIS_INDEX``, ``BASIS``, ``INPUTS`` (its generators, EXTENDED_FIELDS
+    labels), ``phall_rhs`` (the generated ``phall_rhs_m<m>``) and ``extended_fields(x)``, the
+    generated ``finger_fields_<f>``: (..., 5, s), the grasp's ``extended_fields`` on the
+    finger's contact rows ``rows`` and its basis columns ``cols``."""
+    key = (id(k), finger)
+    cached = _VIEWS.get(key)
+    if cached is not None and cached[0] is k:
+        return cached[1]
+    if not hasattr(k, "FINGER_LIE"):
+        raise GaitError("the grasp module has no FINGER_LIE/phall_rhs kernels: regenerate it")
+    info = k.FINGER_LIE[finger]
+    i = list(k.FINGERS).index(finger)
+    rows, cols = slice(5 * i, 5 * i + 5), [list(k.EXTENDED_FIELDS).index(label) for label in info["basis"]]
+    view = SimpleNamespace(HALL_BASIS=tuple(info["hall_basis"]), BASIS_INDEX=tuple(info["basis_index"]),
+                           BASIS=tuple(info["basis"]), INPUTS=tuple(info["generators"]),
+                           phall_rhs=getattr(k, info["phall_rhs"]), extended_fields=getattr(k, f"finger_fields_{finger}"),
+                           rows=rows, cols=cols,
+                           finger=finger)
+    _VIEWS[key] = (k, view)
+    return view
+
+
+def _chebyshev(nodes: int):
+    """Chebyshev–Lobatto nodes t (nodes,) on [0, 1] and the matrix W with (W f)(t_j) = ∫_0^{t_j} f
+    for f sampled at the nodes (exact for polynomials of degree < nodes)."""
+    from numpy.polynomial import chebyshev as C
+
+    n = nodes - 1
+    s = -np.cos(np.pi * np.arange(nodes) / n)  # on [−1, 1], increasing
+    V = C.chebvander(s, n)
+    integral = np.array([C.chebval(s, C.chebint(np.eye(nodes)[j], lbnd=-1)) for j in range(nodes)]).T
+    return (s + 1) / 2, 0.5 * integral @ np.linalg.inv(V)
+
+
+NODES, WEIGHTS = _chebyshev(33)
+
+
+def path_coordinates(k, view, x, eta, deta, p=None):
+    """Steps 2–3 for one finger: h(1) (N,) of the path ``eta`` on t ∈ [0, 1].
+
+    ``eta(t)``, ``deta(t)``: (S, 5) contact coordinates of the finger and their t-derivative at
+    the times t (S,). Fictitious inputs ``v = E(η) \\ η̇`` at Chebyshev nodes (one batched
+    kernel call), placed at BASIS_INDEX; ``ḣ = phall_rhs(h, v)`` from h(0) = 0 by Picard
+    iteration on the nodes' spectral integration matrix (the CFS equation of order 2 is
+    triangular: three sweeps solve it to the quadrature's accuracy)."""
+    X = np.repeat(np.asarray(x, float)[None], len(NODES), axis=0)
+    X[:, view.rows] = eta(NODES)
+    E = view.extended_fields(X, p)
+    try:
+        w = np.linalg.solve(E, deta(NODES)[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        raise GaitError(f"finger {view.finger}: its extended fields lose rank along the nominal path") from None
+    V = np.zeros((len(NODES), len(view.HALL_BASIS)))
+    V[:, list(view.BASIS_INDEX)] = w
+    H = np.zeros_like(V)
+    for _ in range(3):
+        H = WEIGHTS @ np.asarray(view.phall_rhs(H, V))
+    return H[-1]
+
+
+def _nominal(axis, angle, q0, d, segments, seg, near):
+    """The object coordinates (u, v) of the point facing station d over segment ``seg``, as
+    functions of t ∈ [0, 1] → (S, 2): values (v continued from ``near``) and t-derivatives.
+
+    The object frame's view of d is b(τ) = R(τ)ᵀ d with R(τ) = Rot(τ·angle·axis) R0, so
+    ḃ = −(R(τ)ᵀ ω) × b with ω = angle·axis, and R(τ)ᵀ ω = R0ᵀ ω (ω is along the axis)."""
+    R0 = quat_rot(q0)
+    body = (angle * axis) @ R0  # R0ᵀ ω
+
+    def b(t):
+        th = ((seg + np.asarray(t, float)) / segments * angle)[:, None]
+        # Rodrigues: Rot(θ a)ᵀ d = d cos θ − (a × d) sin θ + a (a·d)(1 − cos θ)
+        rd = d * np.cos(th) - np.cross(axis, d) * np.sin(th) + axis * (axis @ d) * (1 - np.cos(th))
+        return rd @ R0  # rows R0ᵀ Rot(θa)ᵀ d
+
+    def values(t):
+        bb = b(t)
+        u = np.arcsin(np.clip(bb[:, 2], -1, 1))
+        v = np.unwrap(np.arctan2(-bb[:, 1], bb[:, 0]))
+        return np.column_stack([u, v + 2 * np.pi * np.round((near - v[0]) / (2 * np.pi))])
+
+    def rates(t):
+        bb = b(t)
+        db = -np.cross(body, bb) / segments
+        du = db[:, 2] / np.sqrt(np.maximum(1 - bb[:, 2] ** 2, 1e-300))
+        dv = (bb[:, 1] * db[:, 0] - bb[:, 0] * db[:, 1]) / (bb[:, 0] ** 2 + bb[:, 1] ** 2)
+        return np.column_stack([du, dv])
+
+    return values, rates
+
+
+def _finger_path(x, rows, values=None, rates=None, goal=None):
+    """η(t) = η_nom(t) + (1 − t)(x_i − η_nom(0)) and η̇ for a finger's rows: η_nom holds α_f
+    and ψ at x's values and moves α_o by ``values``/``rates``, or is the constant ``goal``."""
+    xi = np.asarray(x[rows], float)
+
+    def nominal(t):
+        t = np.atleast_1d(np.asarray(t, float))
+        if goal is not None:
+            return np.repeat(goal[None], len(t), axis=0)
+        out = np.repeat(xi[None], len(t), axis=0)
+        out[:, 2:4] = values(t)
+        return out
+
+    e0 = xi - nominal(0.0)[0]
+
+    def eta(t):
+        t = np.atleast_1d(np.asarray(t, float))
+        return nominal(t) + (1 - t)[:, None] * e0
+
+    def deta(t):
+        t = np.atleast_1d(np.asarray(t, float))
+        out = np.repeat(-e0[None], len(t), axis=0)
+        if goal is None:
+            out[:, 2:4] += rates(t)
+        return out
+
+    return eta, deta, nominal(1.0)[0]
+
+
+@dataclass
+class _Run:
+    """The simulation of a plan: steps, states, force closure, clearance."""
+
+    k: object
+    p: object
+    x: np.ndarray
+    watch: ClosureWatch | None
+    rtol: float
+    atol: float
+    samples: int
+    steps: list = field(default_factory=list)
+    states: list = field(default_factory=list)
+    margins: list = field(default_factory=list)
+    clearance: float = np.inf
+
+    def record(self, stratum, kind, inputs, duration, finger, field_fn, tau, rows=None):
+        """Append a step and simulate it: flow ``field_fn`` for ``tau`` — on the whole state, or
+        (``rows``) on those coordinates only, the field being a function of them."""
+        self.steps.append(GaitStep(stratum, kind, inputs, duration, finger))
+        try:
+            if kind in ("lift", "lower"):  # flows along the constant field ∂/∂h: x + τ ∂/∂h exactly
+                end = self.x + tau * field_fn(self.x)
+                X = np.array([self.x, end])
+            elif rows is None:  # the field skips the domain check: it is made at the sampled states
+                end, X = flow_samples(field_fn, self.x, tau, self.samples, self.rtol, self.atol)
+            else:
+                y, Y = flow_samples(field_fn, self.x[rows], tau, self.samples, self.rtol, self.atol)
+                end, X = self.x.copy(), np.repeat(self.x[None], len(Y), axis=0)
+                end[rows], X[:, rows] = y, Y
+            self.k.check_domain(X, self.p, where=f"{kind} on {stratum}")
+        except ValueError as err:  # the kernels' SingularityError: a chart pole, a singular contact
+            raise GaitError(f"step {len(self.steps)} ({kind} on {stratum}) reaches a singular state: {err}") from None
+        if self.watch is not None:
+            try:
+                self.margins.append(self.watch.check(X, stratum, len(self.steps)))
+            except ForceClosureLost as err:
+                raise GaitError(f"force closure lost during step {len(self.steps)} ({kind} on {stratum}"
+                                f"{', finger ' + finger if finger else ''}): margin {err.margin:.3g}") from None
+        if kind == "slide":
+            h = self.k.STATE.index(f"h_{finger}")
+            self.clearance = min(self.clearance, float(np.min(X[:, h])))
+        self.x = end
+        self.states.append(end)
+
+
+def _finger_field(k, view, x, column, sign, p):
+    """Column ``column`` of finger ``view.finger``'s ``finger_fields`` (times ``sign``) as a field
+    of its contact coordinates (the rest of the state held at x): the stratum's field of that
+    input, which is zero off those rows."""
+    fields = getattr(k, f"finger_fields_{view.finger}")
+    z = np.array(x, float)
+
+    def field_fn(y):
+        z[view.rows] = y
+        return sign * fields(z, p, check=False)[:, column]
+
+    return field_fn
+
+
+def _finger_pass(run, k, view, eta, deta, lift_height, p):
+    """Steps 3–5 for one finger along (eta, deta): CFS coordinates, their flows, the steps.
+    Returns the max |residual| of the realisation in the free nilpotent group."""
+    h = path_coordinates(k, view, run.x, eta, deta, p)
+    flows, residual = realize_coordinates(view, h)
+    finger = view.finger
+    up = False
+    for i, tau in merge_flows(flows, drop_zero=True):
+        label = view.INPUTS[i]
+        sign = float(np.sign(tau))
+        field_fn = _finger_field(k, view, run.x, i, sign, p)
+        if ":" in label:  # a sliding input of the stratum where only this finger is lifted
+            stratum, name = label.split(":")
+            if not up:
+                run.record(stratum, "lift", {f"v_z_{finger}": 1.0}, lift_height, finger, lift(k, finger, p),
+                           lift_height)
+                up = True
+            run.record(stratum, "slide", {name: sign}, abs(tau), finger, field_fn, abs(tau), view.rows)
+        else:
+            if up:
+                run.record("S_B", "lower", {f"v_z_{finger}": -1.0}, lift_height, finger, lift(k, finger, p),
+                           -lift_height)
+                up = False
+            run.record("S_B", "roll", {label: sign}, abs(tau), finger, field_fn, abs(tau), view.rows)
+    if up:
+        run.record("S_B", "lower", {f"v_z_{finger}": -1.0}, lift_height, finger, lift(k, finger, p), -lift_height)
+    return residual
+
+
+def plan_gait(k, axis, angle, segments=None, lift_height=LIFT_HEIGHT, x0=None, p=None, check=True, say=None,
+              rtol=1e-12, atol=1e-13, station_angle=STATION_ANGLE, directions=None, tol=CONTACT_TOL,
+              corrections=CORRECTIONS, samples=5):
+    """Plan and simulate a gait turning the object by ``angle`` (rad) about ``axis`` (module doc).
+
+    ``directions`` (N, 3): the stations (default :func:`stations` at ``station_angle``);
+    ``x0``: the start (default: the object at the identity, each finger at the point facing its
+    station); ``samples``: states per flow at which force closure is checked."""
     say = say or (lambda message: None)
     if getattr(k, "OBJECT_SURFACE", None) != "sphere":
         raise GaitError("the gait planner needs a sphere object (its chart is inverted in closed form)")
     axis = np.asarray(axis, float)
     if np.linalg.norm(axis) == 0:
         raise GaitError("the rotation axis must not be zero")
+    if not lift_height > 0:
+        raise GaitError(f"the lift height must be positive; got {lift_height!r}")
     axis = axis / np.linalg.norm(axis)
     fingers = list(k.FINGERS)
     n_f = len(fingers)
     segments = segments or max(12, int(np.ceil(abs(angle) / SEGMENT_ANGLE)))
-    x = initial_state(k, axis) if x0 is None else np.asarray(x0, float).copy()
+    dirs = stations(axis, n_f, station_angle) if directions is None else np.asarray(directions, float)
+    dirs = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
+    x = initial_state(k, axis, station_angle) if x0 is None else np.asarray(x0, float).copy()
     iq = k.STATE.index("q_w")
     q0 = x[iq:iq + 4].copy()
-    dirs = stations(axis, n_f)
-    eta_hold = x[:5 * n_f].copy()
-    labels = list(k.EXTENDED_FIELDS)
-    bottom = k.STRATA["S_B"]["inputs"]
+    views = [finger_view(k, f) for f in fingers]
     lifted_of = {f: next(s for s, d in k.STRATA.items() if d["lifted"] == [f]) for f in fingers}
-    dt = 1.0 / segments
-    steps, margins = [], []
-    plan = GaitPlan(steps, segments, axis, angle, x.copy(), None, lift_height=lift_height)
-    plan.states.append(x.copy())
-
-    def record(stratum, kind, inputs, duration, finger, field_fn, tau):
-        nonlocal x
-        steps.append(GaitStep(stratum, kind, inputs, duration, finger))
-        # a lift/lower flows along the constant field ∂/∂h: its flow is x + τ ∂/∂h exactly
-        try:
-            x = x + tau * field_fn(x) if kind in ("lift", "lower") else flow(field_fn, x, tau, rtol, atol)
-        except ValueError as err:  # the kernels' SingularityError: a chart pole, a singular contact
-            raise GaitError(f"step {len(steps)} ({kind} on {stratum}) reaches a singular state: {err}") from None
-        plan.states.append(x)
-        # Closure depends on the in-contact fingers' coordinates only, and the wrenches of S_B
-        # contain those of any of its strata S_B∖i (so its margin is at least theirs, the
-        # object being a sphere): checking on entering each S_B∖i covers the S_B steps
-        # between, and the final state is checked on S_B.
-        if check and kind == "lift":
-            margin = grasp_margin(k, x, stratum, p)
-            margins.append(margin)
-            if margin <= 0:
-                raise GaitError(f"force closure lost after step {len(steps)} ({kind} on {stratum}): margin {margin:.3g}")
-
+    watch = ClosureWatch(k, p) if check else None
+    run = _Run(k, p, x, watch, rtol, atol, samples)
+    run.states.append(x.copy())
+    plan = GaitPlan(run.steps, segments, axis, angle, x.copy(), None, lift_height=lift_height)
     if check:  # the grasp must hold at the start on every stratum the gait uses
         for stratum in ["S_B"] + [lifted_of[f] for f in fingers]:
             margin = grasp_margin(k, x, stratum, p)
             if margin <= 0:
                 raise GaitError(f"force closure lost at the start on {stratum}: margin {margin:.3g}")
+    dt = 1.0 / segments
+    residual, along = 0.0, 0.0
     for seg in range(segments):
-        t1 = (seg + 1) * dt
-        half = 0.5 * angle * t1
+        half = 0.5 * angle * (seg + 1) * dt
         q_target = quat_mul(np.array([np.cos(half), *(np.sin(half) * axis)]), q0)
-        q = x[iq:iq + 4]
-        dq = quat_mul(quat_conj(q), q_target)  # body rotation of this segment
+        dq = quat_mul(quat_conj(run.x[iq:iq + 4]), q_target)  # body rotation of this segment
         dq = dq if dq[0] >= 0 else -dq
         s = np.linalg.norm(dq[1:])
         omega = (2 * np.arctan2(s, dq[0]) * dq[1:] / s if s > 0 else np.zeros(3)) / dt
-        R = quat_rot(q_target)
-        eta_target = eta_hold.copy()
-        for i, d in enumerate(dirs):
-            u, v = sphere_chart(R.T @ d)
-            eta_target[5 * i + 2], eta_target[5 * i + 3] = u, _unwrap(v, x[5 * i + 3])
-        B = np.asarray(k.extended_fields(x, p))[:5 * n_f, 6:]  # contact rows; rolling, sliding, brackets
-        w = np.linalg.solve(B, (eta_target - x[:5 * n_f]) / dt)  # fictitious inputs of the segment
-        v_ext = dict(zip(labels[6:], w))
-        move = {label: 0.0 for label in bottom}
+        move = {label: 0.0 for label in k.STRATA["S_B"]["inputs"]}
         for j, name in enumerate(("omega_po_x", "omega_po_y", "omega_po_z")):
             move[name] = float(omega[j])
-        for label in bottom[6:]:
-            move[label] = float(v_ext[label])
-        record("S_B", "move", move, dt, None, stratum_field(k, "S_B", move, p), dt)
-        for f in fingers:
-            slide = {f"v_x_{f}": float(v_ext[f"{lifted_of[f]}:v_x_{f}"]),
-                     f"v_y_{f}": float(v_ext[f"{lifted_of[f]}:v_y_{f}"])}
-            record(lifted_of[f], "lift", {f"v_z_{f}": 1.0}, lift_height, f, lift(k, f, p), lift_height)
-            record(lifted_of[f], "slide", slide, dt, f, stratum_field(k, lifted_of[f], slide, p), dt)
-            record("S_B", "lower", {f"v_z_{f}": -1.0}, lift_height, f, lift(k, f, p), -lift_height)
-        for f in fingers:
-            key = f"[omega_x_{f},omega_y_{f}]"
-            if key not in v_ext:
-                continue
-            tau = float(v_ext[key]) * dt
-            a = np.sqrt(abs(tau))
-            if a == 0:
-                continue
-            first, second = (f"omega_x_{f}", f"omega_y_{f}") if tau > 0 else (f"omega_y_{f}", f"omega_x_{f}")
-            for label, sign in ((first, 1), (second, 1), (first, -1), (second, -1)):
-                record("S_B", "bracket", {label: float(sign)}, a, f,
-                       stratum_field(k, "S_B", {label: float(sign)}, p), a)
+        run.record("S_B", "move", move, dt, None, stratum_field(k, "S_B", move, p, check=False), dt)
+        goals = []
+        for view, d in zip(views, dirs):
+            values, rates = _nominal(axis, angle, q0, d, segments, seg, run.x[view.rows][3])
+            eta, deta, goal = _finger_path(run.x, view.rows, values, rates)
+            residual = max(residual, _finger_pass(run, k, view, eta, deta, lift_height, p))
+            goals.append(goal)
+            along = max(along, float(np.max(np.abs(run.x[view.rows] - goal))))
         if seg % max(1, segments // 10) == 0:
-            say(f"gait: segment {seg + 1} of {segments}")
+            say(f"gait: segment {seg + 1} of {segments} (contact coordinates within {along:.2g} of the nominal)")
+    passes = 0
+    for view, goal in zip(views, goals):  # correction passes: straight paths to the nominal goal
+        for _ in range(corrections):
+            error = float(np.max(np.abs(run.x[view.rows] - goal)))
+            if error <= tol:
+                break
+            eta, deta, _ = _finger_path(run.x, view.rows, goal=goal)
+            residual = max(residual, _finger_pass(run, k, view, eta, deta, lift_height, p))
+            passes += 1
+            if float(np.max(np.abs(run.x[view.rows] - goal))) >= error:
+                break
+    x = run.x
     plan.target_q = q_target
     plan.final = x
+    plan.states = run.states
     plan.orientation_error = quat_angle(x[iq:iq + 4], q_target)
-    plan.contact_error = float(np.max(np.abs(x[:5 * n_f] - eta_target)))
+    plan.contact_error = float(max(np.max(np.abs(x[v.rows] - g)) for v, g in zip(views, goals)))
+    plan.contact_error_along = along
+    plan.correction_passes = passes
+    plan.realisation_residual = residual
+    plan.clearance = run.clearance
     if check:
-        margins.append(grasp_margin(k, x, "S_B", p))
-    plan.margins = margins
-    plan.worst_margin = float(min(margins)) if margins else None
-    plan.min_contacts = min(len(k.STRATA[step.stratum]["contacts"]) for step in steps)
+        run.margins.append(grasp_margin(k, x, "S_B", p))
+        plan.closure_hulls, plan.closure_samples = watch.exact + 1, watch.samples + 1
+    plan.margins = run.margins
+    plan.worst_margin = float(min(run.margins)) if run.margins else None
+    plan.min_contacts = min(len(k.STRATA[step.stratum]["contacts"]) for step in run.steps)
     return plan
 
 

@@ -15,12 +15,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-__all__ = ["stratum_field", "lift", "flow", "flow_sequence", "extended_rank"]
+__all__ = ["stratum_field", "lift", "flow", "flow_samples", "flow_sequence", "extended_rank"]
 
 
-def stratum_field(k, stratum: str, weights: dict, p=None):
+def stratum_field(k, stratum: str, weights: dict, p=None, check=True):
     """The field ``Σ weights[label] · g_label`` of stratum ``stratum`` (labels from
-    ``k.STRATA[stratum]['inputs']``) as a function of x."""
+    ``k.STRATA[stratum]['inputs']``) as a function of x; ``check=False`` skips the kernel's
+    domain check (the caller checks the states it keeps)."""
     labels = k.STRATA[stratum]["inputs"]
     unknown = sorted(set(weights) - set(labels))
     if unknown:
@@ -29,7 +30,7 @@ def stratum_field(k, stratum: str, weights: dict, p=None):
     for label, value in weights.items():
         u[labels.index(label)] = value
     fields = getattr(k, f"vector_fields_{stratum}")
-    return lambda x: fields(x, p) @ u
+    return lambda x: fields(x, p, check=check) @ u
 
 
 def lift(k, finger: str, p=None):
@@ -48,6 +49,24 @@ def flow(field, x0, tau: float, rtol=1e-13, atol=1e-14) -> np.ndarray:
     if not sol.success:
         raise RuntimeError(f"flow failed: {sol.message}")
     return sol.y[:, -1]
+
+
+def flow_samples(field, x0, tau: float, samples: int = 5, rtol=1e-13, atol=1e-14):
+    """``(φ_field^tau(x0), states)``: the end point by DOP853 and ``states`` (samples, n) at
+    ``samples`` equally spaced times of the flow, both ends included (the interior ones from
+    the integrator's dense output)."""
+    x0 = np.asarray(x0, dtype=float)
+    if tau == 0.0:
+        return x0.copy(), np.repeat(x0[None], samples, axis=0)
+    sign = 1.0 if tau > 0 else -1.0
+    sol = solve_ivp(lambda t, x: sign * field(x), (0.0, abs(tau)), x0, method="DOP853", rtol=rtol, atol=atol,
+                    dense_output=True)
+    if not sol.success:
+        raise RuntimeError(f"flow failed: {sol.message}")
+    end = sol.y[:, -1]
+    states = sol.sol(np.linspace(0.0, abs(tau), samples)).T
+    states[0], states[-1] = x0, end
+    return end, states
 
 
 def flow_sequence(steps, x0, rtol=1e-13, atol=1e-14, states=False):
