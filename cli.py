@@ -344,6 +344,31 @@ def cmd_plan(args) -> int:
     return _finish(args, plan, plot)
 
 
+def chunk_size(text) -> int:
+    """``regrasp --chunk-size``: a whole multiple of the sweep's seed block."""
+    from gen.sweep import BLOCK
+
+    value = _whole(text)
+    if value < BLOCK or value % BLOCK:
+        raise argparse.ArgumentTypeError(f"expected a whole multiple of {BLOCK} samples; got {text!r}")
+    return value
+
+
+def scheduler_address(text) -> str:
+    """``regrasp --scheduler``: a dask.distributed scheduler address such as tcp://host:8786."""
+    if not text.strip() or any(c.isspace() for c in text):
+        raise argparse.ArgumentTypeError(f"expected a scheduler address such as tcp://host:8786; got {text!r}")
+    return text
+
+
+def _sweep_for(args):
+    """The sweep options of ``regrasp``: --serial, --workers, --scheduler, $NHGEN_SCHEDULER."""
+    from gen.sweep import SweepOptions
+
+    return SweepOptions(serial=args.serial, workers=args.workers, scheduler=args.scheduler,
+                        chunk_size=args.chunk_size)
+
+
 def cmd_regrasp(args) -> int:
     import numpy as np
 
@@ -373,6 +398,13 @@ def cmd_regrasp(args) -> int:
     overrides = {"p_feasible": args.p_feasible}
     if args.samples is not None:
         overrides["n_samples"] = args.samples
+    from gen.planners.skip import SkipOptions, sample_count
+    from gen.sweep import ProgressLine, SweepError
+
+    overrides["sweep"] = _sweep_for(args)
+    total = args.samples or sample_count(SkipOptions().p_max, args.p_feasible)
+    line = None if args.quiet else ProgressLine(total)
+    overrides["on_chunk"] = line
     options = {"p": p, "cost": r.cost, "seed": args.seed, "box": r.box, "overrides": overrides,
                "progress": _progress(args.quiet)}
     try:
@@ -380,6 +412,12 @@ def cmd_regrasp(args) -> int:
     except PlanFailed as err:
         print(f"nhgen: {spec.name}: {err}", file=sys.stderr)
         return EXIT_FAILED
+    except SweepError as err:
+        print(f"nhgen: {spec.name}: {err}", file=sys.stderr)
+        return EXIT_FAILED
+    finally:
+        if line is not None:
+            line.close()
     plan.for_problem(spec.name, k.SIGMA)
     sigma, t_r, t_g = plan.raw.sigma, plan.extra["t_r"], plan.extra["t_g"]
 
@@ -734,7 +772,9 @@ def build_parser() -> argparse.ArgumentParser:
                                     "missing or stale. Exit 1 when no sample is feasible.",
                         epilog="examples:\n"
                                "  nhgen regrasp examples/planar3r_regrasp.yaml --seed 0 --plot toss.png\n"
-                               "  nhgen regrasp examples/planar3r_regrasp.yaml --seed 1 --out toss.json")
+                               "  nhgen regrasp examples/planar3r_regrasp.yaml --seed 1 --out toss.json\n"
+                               "  nhgen regrasp examples/planar3r_regrasp.yaml --samples 100000 --workers 2\n"
+                               "  nhgen regrasp examples/planar3r_regrasp.yaml --samples 100000 --scheduler tcp://host:8786")
     rg.add_argument("spec", metavar="SPEC")
     rg.add_argument("--seed", type=seed, default=0, help="the sampler's seed, >= 0 (default 0)")
     rg.add_argument("--p-feasible", type=probability, default=0.01, metavar="P",
@@ -742,6 +782,16 @@ def build_parser() -> argparse.ArgumentParser:
                          "(default 0.01: 459 samples)")
     rg.add_argument("--samples", type=positive_int, default=None, metavar="N",
                     help="override the number of samples (>= 1)")
+    where = rg.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=positive_int, default=None, metavar="N",
+                       help="check the samples on a local cluster of N worker processes, one thread each "
+                            "(default: the machine's cores; a single chunk runs in this process)")
+    where.add_argument("--scheduler", type=scheduler_address, default=None, metavar="ADDRESS",
+                       help="use the dask.distributed scheduler at ADDRESS (tcp://host:8786) instead "
+                            "(default: $NHGEN_SCHEDULER when set and --workers is not given)")
+    where.add_argument("--serial", action="store_true", help="no dask: check every chunk in this process")
+    rg.add_argument("--chunk-size", type=chunk_size, default=10_000, metavar="N",
+                    help="samples per task, a multiple of 250 (default 10000); the result does not depend on it")
     rg.set_defaults(func=cmd_regrasp)
 
     ga = sub.add_parser("gait", parents=[shared["quiet"], shared["kernels"]], help="plan a finger gait turning a grasped object (grasp: specs)",

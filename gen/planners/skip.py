@@ -16,7 +16,12 @@ Works with any module whose numpy kernels ``psi(lam, sigma, p)`` and
 samples (:func:`sample_count`), where ``p_f`` is the caller's *stated lower bound* on the
 fraction of the box Σ that is feasible: if at least that fraction is feasible, one of N
 uniform samples lands in it with probability ``≥ P_max``. Samples are drawn uniformly in the
-box with ``numpy.random.default_rng(seed)``.
+box from the sample stream of :mod:`gen.sweep.stream` (sample i from the
+``SeedSequence(seed).spawn`` child of its block of ``gen.sweep.BLOCK`` samples), in chunks
+(:class:`SkipChunk`, ``chunk_size`` samples, default 10⁴) that are drawn *and checked* by
+:func:`check_chunk` — in this process, on a LocalCluster or on a dask.distributed scheduler
+(``sweep=`` :class:`gen.sweep.SweepOptions`); the feasible set is the same, bit for bit, in
+every case (tests/test_sweep_skip.py).
 
 **Algorithm 2** (:func:`adaptive_check`): from ``λ = 0``, ``Ψ_λ = max_i Ψ_i(λ, σ)``; reject
 when ``Ψ_λ > −ε_p`` (or Ψ is not finite); otherwise step ``Δλ = −Ψ_λ/S_max`` (the last step
@@ -54,9 +59,11 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["SkipOptions", "SkipResult", "CheckResult", "sample_count", "sample_box", "slope_bound",
-           "adaptive_check", "feasibility_search", "local_optimization", "skip", "dense_max",
-           "time_cost", "effort_cost"]
+from gen.sweep import Chunk, KernelRef, SweepOptions, draw_uniform, kernel_ref, make_chunks, open_sweep
+
+__all__ = ["SkipOptions", "SkipResult", "CheckResult", "SearchResult", "SkipChunk", "ChunkOutcome", "sample_count",
+           "sample_box", "slope_bound", "adaptive_check", "check_chunk", "feasibility_search", "local_optimization",
+           "skip", "dense_max", "time_cost", "effort_cost"]
 
 CHUNK = 256  # samples per dense (grid) evaluation: bounds the (chunk, grid, n_constraints) temporaries
 
@@ -215,15 +222,109 @@ def adaptive_check(kernels, sigma, p=None, eps_p: float = 1e-3, *, s_max=None, g
     return CheckResult(feasible, steps, s_max, evaluations, gave_up, time.perf_counter() - t0)
 
 
+@dataclass(frozen=True)
+class SkipChunk:
+    """One task of Algorithm 1: draw ``chunk``'s samples in the box and check them.
+
+    ``kernels``: the loaded module (in this process) or a :class:`gen.sweep.KernelRef` (on a
+    worker); ``lower``/``upper`` (k,), ``p`` (n_p,) or None; the check's tunables. Small by
+    design: seeds and a few vectors, never samples.
+    """
+
+    kernels: object
+    chunk: Chunk
+    lower: np.ndarray
+    upper: np.ndarray
+    p: np.ndarray | None
+    eps_p: float
+    grid: int
+    safety: float
+    max_steps: int
+
+
+@dataclass
+class ChunkOutcome:
+    """What a chunk sends back: ``index`` (M,) the feasible samples' global indices (sorted),
+    ``feasible`` (M, k) those samples; ``count`` samples checked; ``evaluations``,
+    ``gave_up``, ``steps_sum``, ``steps_max`` of its :class:`CheckResult`; ``seconds`` on the worker."""
+
+    start: int
+    count: int
+    index: np.ndarray
+    feasible: np.ndarray
+    evaluations: int
+    gave_up: int
+    steps_sum: int
+    steps_max: int
+    seconds: float
+
+
+def check_chunk(task: SkipChunk) -> ChunkOutcome:
+    """Algorithm 1 on one chunk: its samples (:func:`gen.sweep.draw_uniform`) through
+    :func:`adaptive_check`. Every sample's decision depends on that sample only."""
+    kernels = task.kernels.load() if isinstance(task.kernels, KernelRef) else task.kernels
+    samples = draw_uniform(task.chunk, task.lower, task.upper)
+    check = adaptive_check(kernels, samples, task.p, task.eps_p, grid=task.grid, safety=task.safety,
+                           max_steps=task.max_steps)
+    local = np.flatnonzero(check.feasible)
+    return ChunkOutcome(task.chunk.start, task.chunk.count, task.chunk.start + local, samples[local],
+                        int(check.evaluations), int(check.gave_up), int(check.steps.sum()),
+                        int(check.steps.max()) if len(samples) else 0, check.seconds)
+
+
+@dataclass
+class SearchResult:
+    """Algorithm 1's outcome over all N samples: ``index`` (M,) and ``feasible`` (M, k) in
+    sample order (Ω_f); ``evaluations``, ``gave_up``, ``mean_steps``, ``max_steps`` as in
+    :class:`CheckResult`; ``seconds`` wall time; ``worker_seconds`` the chunks' own times;
+    ``chunks`` and ``where`` (this process, a local cluster, a scheduler)."""
+
+    n_samples: int
+    index: np.ndarray
+    feasible: np.ndarray
+    evaluations: int
+    gave_up: int
+    mean_steps: float
+    max_steps: int
+    seconds: float
+    worker_seconds: float
+    chunks: int
+    where: str
+
+
 def feasibility_search(kernels, lower, upper, p=None, *, n_samples=None, p_max=0.99, p_feasible=0.01,
-                       eps_p=1e-3, seed=0, grid=257, safety=1.5, max_steps=20000):
-    """Algorithm 1: ``(samples (N, k), CheckResult)``; ``samples[check.feasible]`` is Ω_f."""
+                       eps_p=1e-3, seed=0, grid=257, safety=1.5, max_steps=20000, sweep: SweepOptions | None = None,
+                       on_chunk: Callable | None = None, say: Callable | None = None) -> SearchResult:
+    """Algorithm 1 over N samples of the box (module docstring), chunked and mapped by
+    :func:`gen.sweep.open_sweep` (``sweep`` None: in this process). ``on_chunk(done,
+    feasible)`` hears the samples checked and the feasible count so far as chunks arrive;
+    ``say`` where the sweep runs."""
     lower, upper = _box(lower, upper)
     n = int(n_samples) if n_samples is not None else sample_count(p_max, p_feasible)
-    rng = np.random.default_rng(seed)
-    samples = sample_box(lower, upper, n, rng)
-    check = adaptive_check(kernels, samples, p, eps_p, grid=grid, safety=safety, max_steps=max_steps)
-    return samples, check
+    sweep = sweep or SweepOptions(serial=True)
+    chunks = make_chunks(seed, n, sweep.chunk_size)
+    p_arr = None if p is None else np.asarray(p, float)
+    t0 = time.perf_counter()
+    done = [0, 0]
+
+    def arrived(_i, outcome):
+        done[0] += outcome.count
+        done[1] += len(outcome.index)
+        if on_chunk:
+            on_chunk(done[0], done[1])
+
+    with open_sweep(sweep, len(chunks), say) as runner:
+        ref = kernels if runner.in_process else kernel_ref(kernels)
+        tasks = [SkipChunk(ref, c, lower, upper, p_arr, eps_p, grid, safety, max_steps) for c in chunks]
+        outcomes = runner.map(check_chunk, tasks, on_result=arrived)
+        where = runner.where
+    k = lower.size
+    return SearchResult(
+        n, np.concatenate([o.index for o in outcomes]) if outcomes else np.zeros(0, dtype=np.int64),
+        np.concatenate([o.feasible for o in outcomes]) if outcomes else np.zeros((0, k)),
+        sum(o.evaluations for o in outcomes), sum(o.gave_up for o in outcomes),
+        sum(o.steps_sum for o in outcomes) / n if n else 0.0, max((o.steps_max for o in outcomes), default=0),
+        time.perf_counter() - t0, sum(o.seconds for o in outcomes), len(chunks), where)
 
 
 # ------------------------------------------------------------------ costs
@@ -325,13 +426,17 @@ def local_optimization(kernels, start, cost: Callable, lower, upper, p=None, *, 
 # ------------------------------------------------------------------ SKIP
 
 def skip(kernels, lower, upper, p=None, *, cost="time", seed: int = 0, options: SkipOptions | None = None,
-         progress=None, **overrides) -> SkipResult:
+         progress=None, sweep: SweepOptions | None = None, on_chunk: Callable | None = None,
+         **overrides) -> SkipResult:
     """SKIP over the box ``[lower, upper]``: Algorithms 1, 2, 3 (module docstring).
 
     ``kernels``: a loaded numpy module with ``psi`` and ``dpsi_dlam`` (and ``goal_time`` /
     ``effort_density`` for the named costs); ``p``: the parameter vector (None: defaults);
     ``cost``: ``"time"``, ``"effort"`` or ``H(sigma (B, k)) → (B,)``; ``seed``: the sampler's
-    seed (the result is a function of it); ``options``/keyword ``overrides``: :class:`SkipOptions`.
+    seed (the result is a function of it, not of ``sweep``); ``options``/keyword
+    ``overrides``: :class:`SkipOptions`; ``sweep``: where Algorithm 1's chunks run
+    (:class:`gen.sweep.SweepOptions`; None: in this process, chunks of 10⁴); ``on_chunk(done,
+    feasible)``: progress of Algorithm 1 (e.g. a :class:`gen.sweep.ProgressLine`).
     """
     opts = options or SkipOptions()
     if overrides:
@@ -342,16 +447,18 @@ def skip(kernels, lower, upper, p=None, *, cost="time", seed: int = 0, options: 
     say(f"feasibility search: {opts.n_samples} samples of the box" if opts.n_samples else
         f"feasibility search: N samples of the box (N from p_feasible = {opts.p_feasible:g})")
     t0 = time.perf_counter()
-    samples, check = feasibility_search(kernels, lower, upper, p, n_samples=opts.n_samples, p_max=opts.p_max,
-                                        p_feasible=opts.p_feasible, eps_p=opts.eps_p, seed=seed,
-                                        grid=opts.slope_grid, safety=opts.slope_safety, max_steps=opts.max_steps)
+    search = feasibility_search(kernels, lower, upper, p, n_samples=opts.n_samples, p_max=opts.p_max,
+                                p_feasible=opts.p_feasible, eps_p=opts.eps_p, seed=seed, grid=opts.slope_grid,
+                                safety=opts.slope_safety, max_steps=opts.max_steps, sweep=sweep,
+                                on_chunk=on_chunk, say=say)
     t_search = time.perf_counter() - t0
-    n = len(samples)
-    feasible = samples[check.feasible]
+    n = search.n_samples
+    feasible = search.feasible
     stats = {"search_seconds": t_search, "checks_per_second": n / t_search if t_search > 0 else float("inf"),
-             "psi_evaluations": check.evaluations, "mean_steps": float(check.steps.mean()) if n else 0.0,
-             "max_steps": int(check.steps.max()) if n else 0, "gave_up": check.gave_up,
-             "feasible_fraction": len(feasible) / n if n else 0.0}
+             "psi_evaluations": search.evaluations, "mean_steps": search.mean_steps,
+             "max_steps": search.max_steps, "gave_up": search.gave_up,
+             "feasible_fraction": len(feasible) / n if n else 0.0, "chunks": search.chunks,
+             "where": search.where, "worker_seconds": search.worker_seconds}
     if len(feasible) == 0:
         return SkipResult(False, f"no feasible point among {n} samples", None, None, None, None, n, 0,
                           feasible, np.zeros(0), stats=stats, seed=seed)
