@@ -1,0 +1,213 @@
+"""The sweep layer on dask.distributed: SKIP's Algorithm 1 on a LocalCluster(n_workers=2,
+threads_per_worker=1) is bit-identical to the serial run and to other chunk sizes, a worker
+killed mid-sweep changes nothing, task errors surface clearly, and `nhgen regrasp` runs on
+its own local cluster, on --scheduler and on $NHGEN_SCHEDULER, and leaves no process or
+partial output behind (Ctrl-C included).
+
+One cluster per module (starting one costs seconds); it is closed at the end and the test
+checks that no worker process outlives it. Every test here starts processes and runs for
+seconds to tens of seconds: the whole module is in the slow tier.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import signal
+import subprocess
+import sys
+import time
+import uuid
+
+import numpy as np
+import psutil
+import pytest
+
+from conftest import ROOT, run_cli, subprocess_env
+from gen.planners.skip import SkipChunk, check_chunk, feasibility_search
+from gen.runtime import load_kernels
+from gen.spec import load_spec
+from gen.sweep import SweepError, SweepOptions, kernel_ref, make_chunks, open_sweep
+
+import distributed  # noqa: E402  (a dependency of nhgen: pyproject.toml)
+
+pytestmark = pytest.mark.slow
+
+EXAMPLE = ROOT / "examples" / "planar3r_regrasp.yaml"
+GOLDEN = ROOT / "generated" / "planar3r_regrasp"
+BOX = load_spec(EXAMPLE).regrasp
+LOWER, UPPER = np.asarray(BOX.lower, float), np.asarray(BOX.upper, float)
+N, CAP, SEED = 1500, 300, 11  # samples, step cap (keeps chunks short; applied alike everywhere), seed
+
+
+def _resource_tracker(p) -> bool:
+    """multiprocessing's resource tracker: one per process that ever spawned, not a worker."""
+    try:
+        return "resource_tracker" in " ".join(p.cmdline())
+    except psutil.Error:
+        return False
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    before = {p.pid for p in psutil.Process().children(recursive=True)}
+    c = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                 silence_logs=logging.ERROR)
+    yield c
+    c.close()
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline:
+        left = [p for p in psutil.Process().children(recursive=True) if p.pid not in before and p.is_running()
+                and p.status() != psutil.STATUS_ZOMBIE and not _resource_tracker(p)]
+        if not left:
+            break
+        time.sleep(0.2)
+    assert not left, f"worker processes left running: {left}"
+
+
+@pytest.fixture(scope="module")
+def kernels():
+    return load_kernels(GOLDEN)
+
+
+@pytest.fixture(scope="module")
+def serial(kernels):
+    return feasibility_search(kernels, LOWER, UPPER, n_samples=N, seed=SEED, max_steps=CAP,
+                              sweep=SweepOptions(serial=True, chunk_size=250))
+
+
+def same(a, b):
+    return (np.array_equal(a.index, b.index) and np.array_equal(a.feasible, b.feasible)
+            and a.evaluations == b.evaluations and a.gave_up == b.gave_up and a.max_steps == b.max_steps)
+
+
+def test_cluster_search_is_bit_identical_to_serial(cluster, kernels, serial):
+    assert 0 < len(serial.index) < N
+    for size in (250, 500):
+        r = feasibility_search(kernels, LOWER, UPPER, n_samples=N, seed=SEED, max_steps=CAP,
+                               sweep=SweepOptions(scheduler=cluster.scheduler_address, chunk_size=size))
+        assert r.where == f"the scheduler at {cluster.scheduler_address}" and r.chunks == N // size
+        assert same(r, serial)
+
+
+def test_a_task_error_says_what_went_wrong(cluster):
+    ref = kernel_ref(load_kernels(GOLDEN))
+    bad = type(ref)(ref.folder, ref.backend, ref.file, "0" * 64)  # not the file the workers find
+    tasks = [SkipChunk(bad, c, LOWER, UPPER, None, 1e-3, 257, 1.5, CAP) for c in make_chunks(0, 500, 250)]
+    with open_sweep(SweepOptions(scheduler=cluster.scheduler_address), len(tasks)) as sweep:
+        with pytest.raises(SweepError, match="differs from the client's"):
+            sweep.map(check_chunk, tasks)
+
+
+def test_a_worker_killed_mid_sweep_changes_nothing(cluster, kernels, serial):
+    control = distributed.Client(cluster)
+    try:
+        killed = []
+
+        def on_chunk(done, feasible):
+            if killed:
+                return
+            busy = [w for w, keys in control.processing().items() if keys]
+            pids = control.run(os.getpid)
+            victim = busy[0] if busy else next(iter(pids))
+            os.kill(pids[victim], signal.SIGKILL)
+            killed.append((victim, done))
+
+        r = feasibility_search(kernels, LOWER, UPPER, n_samples=N, seed=SEED, max_steps=CAP, on_chunk=on_chunk,
+                               sweep=SweepOptions(scheduler=cluster.scheduler_address, chunk_size=250))
+        assert killed and killed[0][1] < N  # killed after the first chunk, before the last
+        assert killed[0][0] not in control.scheduler_info(n_workers=-1)["workers"]  # that worker is gone
+        assert same(r, serial)
+        control.wait_for_workers(2, timeout=60)  # the nanny restarted it, for the tests that follow
+    finally:
+        control.close()
+
+
+# ---------------------------------------------------------------- the command
+
+def plan_without_timings(path):
+    data = json.loads(path.read_text(encoding="utf-8"))
+    data.pop("timings")
+    return data
+
+
+def marked_env(**extra):
+    """A child environment with a unique marker: every process it starts inherits it."""
+    mark = uuid.uuid4().hex
+    return mark, subprocess_env(NHGEN_TEST_MARK=mark, **extra)
+
+
+def processes_with(mark, wait=20.0):
+    """Processes (other than zombies) whose environment holds ``mark``, after up to ``wait`` s."""
+    deadline = time.monotonic() + wait
+    while True:
+        found = []
+        for p in psutil.process_iter():
+            try:
+                if p.status() != psutil.STATUS_ZOMBIE and p.environ().get("NHGEN_TEST_MARK") == mark:
+                    found.append(p)
+            except (psutil.Error, OSError):
+                continue
+        if not found or time.monotonic() > deadline:
+            return found
+        time.sleep(0.3)
+
+
+ARGS = ("--seed", "2", "--samples", "500", "--chunk-size", "250")
+
+
+@pytest.fixture(scope="module")
+def serial_plan(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial") / "plan.json"
+    result = run_cli("regrasp", EXAMPLE, *ARGS, "--serial", "--out", out, "-q")
+    assert result.returncode == 0, result.stderr
+    assert result.stderr == ""  # quiet: no progress line
+    return plan_without_timings(out)
+
+
+def test_regrasp_on_its_own_local_cluster_leaves_no_process(tmp_path, serial_plan):
+    out = tmp_path / "plan.json"
+    mark, env = marked_env(NHGEN_SCHEDULER="tcp://127.0.0.1:1")  # --workers is explicit: it wins over this
+    result = run_cli("regrasp", EXAMPLE, *ARGS, "--workers", "2", "--out", out, env=env)
+    assert result.returncode == 0, result.stderr
+    assert "sweep: 2 chunks on a local cluster of 2 worker processes" in result.stderr
+    assert "sweep: 500/500 samples (100.0 %)" in result.stderr
+    assert plan_without_timings(out) == serial_plan
+    assert processes_with(mark) == []
+
+
+@pytest.mark.parametrize("how", ["option", "environment"])
+def test_regrasp_on_a_scheduler(tmp_path, cluster, serial_plan, how):
+    out = tmp_path / "plan.json"
+    address = cluster.scheduler_address
+    if how == "option":
+        result = run_cli("regrasp", EXAMPLE, *ARGS, "--scheduler", address, "--out", out)
+    else:
+        result = run_cli("regrasp", EXAMPLE, *ARGS, "--out", out, env=subprocess_env(NHGEN_SCHEDULER=address))
+    assert result.returncode == 0, result.stderr
+    assert f"sweep: 2 chunks on the scheduler at {address} (2 workers)" in result.stderr
+    assert plan_without_timings(out) == serial_plan
+
+
+def test_ctrl_c_mid_sweep_leaves_no_output_and_no_process(tmp_path):
+    out, plot = tmp_path / "plan.json", tmp_path / "toss.png"
+    mark, env = marked_env()
+    child = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "regrasp", str(EXAMPLE), "--samples", "20000",
+                              "--chunk-size", "250", "--workers", "2", "--out", str(out), "--plot", str(plot)],
+                             cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             start_new_session=True)  # its own process group, as a terminal's job
+    try:
+        for line in child.stderr:  # wait until the sweep runs on the cluster
+            if line.startswith("sweep: ") and "/20000 samples" in line:
+                break
+        os.killpg(child.pid, signal.SIGINT)  # Ctrl-C reaches the whole group, workers included
+        _, err = child.communicate(timeout=120)
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
+            child.wait()
+    assert child.returncode == 130, err
+    assert "interrupted" in err
+    assert list(tmp_path.iterdir()) == []  # no plan, no plot, no temporary file
+    assert processes_with(mark) == []
