@@ -20,6 +20,7 @@ import sys
 import time
 import uuid
 
+import distributed
 import numpy as np
 import psutil
 import pytest
@@ -29,8 +30,6 @@ from gen.planners.skip import SkipChunk, check_chunk, feasibility_search
 from gen.runtime import load_kernels
 from gen.spec import load_spec
 from gen.sweep import SweepError, SweepOptions, kernel_ref, make_chunks, open_sweep
-
-import distributed  # noqa: E402  (a dependency of nhgen: pyproject.toml)
 
 pytestmark = pytest.mark.slow
 

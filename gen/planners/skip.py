@@ -246,7 +246,8 @@ class SkipChunk:
 class ChunkOutcome:
     """What a chunk sends back: ``index`` (M,) the feasible samples' global indices (sorted),
     ``feasible`` (M, k) those samples; ``count`` samples checked; ``evaluations``,
-    ``gave_up``, ``steps_sum``, ``steps_max`` of its :class:`CheckResult`; ``seconds`` on the worker."""
+    ``gave_up``, ``steps_sum``, ``steps_max`` of its :class:`CheckResult`; ``seconds`` (wall) and
+    ``cpu_seconds`` (the computing thread's CPU time) on the worker."""
 
     start: int
     count: int
@@ -257,11 +258,13 @@ class ChunkOutcome:
     steps_sum: int
     steps_max: int
     seconds: float
+    cpu_seconds: float
 
 
 def check_chunk(task: SkipChunk) -> ChunkOutcome:
     """Algorithm 1 on one chunk: its samples (:func:`gen.sweep.draw_uniform`) through
     :func:`adaptive_check`. Every sample's decision depends on that sample only."""
+    cpu = time.thread_time()
     kernels = task.kernels.load() if isinstance(task.kernels, KernelRef) else task.kernels
     samples = draw_uniform(task.chunk, task.lower, task.upper)
     check = adaptive_check(kernels, samples, task.p, task.eps_p, grid=task.grid, safety=task.safety,
@@ -269,14 +272,15 @@ def check_chunk(task: SkipChunk) -> ChunkOutcome:
     local = np.flatnonzero(check.feasible)
     return ChunkOutcome(task.chunk.start, task.chunk.count, task.chunk.start + local, samples[local],
                         int(check.evaluations), int(check.gave_up), int(check.steps.sum()),
-                        int(check.steps.max()) if len(samples) else 0, check.seconds)
+                        int(check.steps.max()) if len(samples) else 0, check.seconds, time.thread_time() - cpu)
 
 
 @dataclass
 class SearchResult:
     """Algorithm 1's outcome over all N samples: ``index`` (M,) and ``feasible`` (M, k) in
     sample order (Ω_f); ``evaluations``, ``gave_up``, ``mean_steps``, ``max_steps`` as in
-    :class:`CheckResult`; ``seconds`` wall time; ``worker_seconds`` the chunks' own times;
+    :class:`CheckResult`; ``seconds`` wall time; ``worker_seconds`` the chunks' own wall times
+    and ``worker_cpu_seconds`` their CPU times;
     ``chunks`` and ``where`` (this process, a local cluster, a scheduler)."""
 
     n_samples: int
@@ -288,6 +292,7 @@ class SearchResult:
     max_steps: int
     seconds: float
     worker_seconds: float
+    worker_cpu_seconds: float
     chunks: int
     where: str
 
@@ -324,7 +329,8 @@ def feasibility_search(kernels, lower, upper, p=None, *, n_samples=None, p_max=0
         np.concatenate([o.feasible for o in outcomes]) if outcomes else np.zeros((0, k)),
         sum(o.evaluations for o in outcomes), sum(o.gave_up for o in outcomes),
         sum(o.steps_sum for o in outcomes) / n if n else 0.0, max((o.steps_max for o in outcomes), default=0),
-        time.perf_counter() - t0, sum(o.seconds for o in outcomes), len(chunks), where)
+        time.perf_counter() - t0, sum(o.seconds for o in outcomes), sum(o.cpu_seconds for o in outcomes),
+        len(chunks), where)
 
 
 # ------------------------------------------------------------------ costs

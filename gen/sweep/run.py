@@ -127,6 +127,20 @@ class Sweep:
         return results
 
 
+@contextlib.contextmanager
+def _worker_environ():
+    """The environment of the LocalCluster's worker processes: dask's defaults (one BLAS/OpenMP
+    thread) without its ``MALLOC_TRIM_THRESHOLD_`` — that setting pins glibc's mmap threshold,
+    so every large numpy temporary of a kernel call is a fresh mmap with page faults (measured:
+    1.3–1.6× the CPU time of the same chunk in a plain process)."""
+    import dask
+
+    environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
+    environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        yield
+
+
 def _quiet_logs():
     for name in ("distributed", "tornado", "bokeh"):
         logging.getLogger(name).setLevel(logging.ERROR)
@@ -156,7 +170,8 @@ def open_sweep(options: SweepOptions | None, n_tasks: int, say: Callable | None 
             say(f"sweep: {n_tasks} chunks on the scheduler at {arg} ({n} workers)")
             yield Sweep("scheduler", client, f"the scheduler at {arg}")
         return
-    with LocalCluster(n_workers=arg, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+    with _worker_environ(), LocalCluster(n_workers=arg, threads_per_worker=1, processes=True,
+                                         dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+            Client(cluster) as client:
         say(f"sweep: {n_tasks} chunks on a local cluster of {arg} worker processes (1 thread each)")
         yield Sweep("local", client, f"a local cluster of {arg} workers")

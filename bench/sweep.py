@@ -1,0 +1,117 @@
+"""SKIP's Algorithm 1 at scale through gen.sweep: `python bench/sweep.py [-n N] [--chunk-size C]`.
+
+N samples of the example's box Σ (examples/planar3r_regrasp.yaml, its committed kernels, or
+``--kernels DIR --backend c``) drawn and checked (adaptive check, ε_p = 1e-3, SKIP's defaults)
+three ways, in the same run:
+
+- (s) serial: every chunk in this process (no dask);
+- (2) a LocalCluster of 2 worker processes, 1 thread each;
+- (1) a LocalCluster of 1 worker: the same work as (s) plus everything dask adds (task
+  submission, pickling of the tasks and results, the scheduler's round trips, the kernels
+  loaded on the worker) — *the scheduling overhead* is ``(t1 − ts)/ts`` in wall time, and
+  the same in CPU seconds (this process plus the workers' processes, ``process_time``),
+  which other jobs on a shared machine disturb less.
+
+Clusters are started (and their workers made to load the kernels, by a one-chunk warm-up
+sweep) before the clock runs; the start-up time is printed apart. All three runs must give
+bit-identical feasible sets (checked). Targets (issue 15): ts/t2 ≥ 1.7 and overhead ≤ 5 %.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # run from a checkout
+
+from gen.planners.skip import feasibility_search  # noqa: E402
+from gen.runtime import load_kernels  # noqa: E402
+from gen.spec import load_spec  # noqa: E402
+from gen.sweep import BLOCK, SweepOptions  # noqa: E402
+
+
+def uptime() -> str:
+    try:
+        return subprocess.run(["uptime"], capture_output=True, text=True, timeout=10).stdout.strip()
+    except OSError:
+        return "uptime unavailable: load " + " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def run(k, box, n, seed, sweep, client=None):
+    """(wall s, CPU s of this process + of the workers' processes, result)."""
+    workers_before = client.run(time.process_time) if client else {}
+    cpu, began = time.process_time(), time.perf_counter()
+    r = feasibility_search(k, box.lower, box.upper, n_samples=n, seed=seed, sweep=sweep)
+    wall, cpu = time.perf_counter() - began, time.process_time() - cpu
+    if client:
+        after = client.run(time.process_time)
+        cpu += sum(after[w] - workers_before[w] for w in after if w in workers_before)
+    return wall, cpu, r
+
+
+def same(a, b) -> bool:
+    return (np.array_equal(a.index, b.index) and np.array_equal(a.feasible, b.feasible)
+            and a.evaluations == b.evaluations and a.gave_up == b.gave_up)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("-n", type=int, default=1_000_000, help="samples N [1e6]")
+    ap.add_argument("--chunk-size", type=int, default=10_000, help=f"samples per task, a multiple of {BLOCK} [1e4]")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--kernels", default=str(ROOT / "generated" / "planar3r_regrasp"), help="generated module folder")
+    ap.add_argument("--backend", default="numpy", help="numpy [default] or c (built on first use)")
+    args = ap.parse_args(argv)
+    import distributed
+
+    box = load_spec(ROOT / "examples" / "planar3r_regrasp.yaml").regrasp
+    k = load_kernels(args.kernels, args.backend)
+    if hasattr(k, "build"):
+        k.build()
+    n, chunk = args.n, args.chunk_size
+    print(f"N = {n} samples, chunk {chunk} ({-(-n // chunk)} chunks), seed {args.seed}, kernels {args.kernels} "
+          f"[{args.backend}]; dask {distributed.__version__}, numpy {np.__version__}, {os.cpu_count()} CPUs")
+    print(f"load before: {uptime()}")
+
+    t_s, c_s, r_s = run(k, box, n, args.seed, SweepOptions(serial=True, chunk_size=chunk))
+    print(f"(s) serial           {t_s:9.2f} s wall {c_s:9.2f} s CPU  {n / t_s:8.0f} checks/s  "
+          f"{len(r_s.index)} feasible   [{uptime()}]")
+    rows, cpus = {}, {}
+    for workers in (2, 1):
+        began = time.perf_counter()
+        with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                      dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+            address = cluster.scheduler_address
+            warm = SweepOptions(scheduler=address, chunk_size=BLOCK)
+            feasibility_search(k, box.lower, box.upper, n_samples=BLOCK * workers, seed=args.seed + 1,
+                               max_steps=1, sweep=warm)  # every worker imports the kernels
+            started = time.perf_counter() - began
+            with distributed.Client(cluster) as client:
+                t, c, r = run(k, box, n, args.seed, SweepOptions(scheduler=address, chunk_size=chunk), client)
+        if not same(r, r_s):
+            raise SystemExit(f"{workers} workers: the feasible set differs from the serial run")
+        rows[workers], cpus[workers] = t, c
+        print(f"({workers}) {workers} worker{'s' if workers > 1 else ' '}        {t:9.2f} s wall {c:9.2f} s CPU  "
+              f"{n / t:8.0f} checks/s  identical to (s); cluster start + warm-up {started:.1f} s   [{uptime()}]")
+    speedup = t_s / rows[2]
+    overhead = (rows[1] - t_s) / t_s
+    print(f"\nCPU seconds (client + workers' processes): overhead of (1) over (s) "
+          f"{100 * (cpus[1] - c_s) / c_s:+.1f} %, of (2) {100 * (cpus[2] - c_s) / c_s:+.1f} % "
+          "(the wall-time ratios below also carry the other jobs on the machine)")
+    print(f"speed-up ts/t2 = {speedup:.2f}x (target >= 1.7: {'met' if speedup >= 1.7 else 'NOT met'})")
+    print(f"scheduling overhead (t1 - ts)/ts = {100 * overhead:+.1f} % (target <= 5 %: "
+          f"{'met' if overhead <= 0.05 else 'NOT met'})")
+    print(f"per chunk: serial {t_s / -(-n // chunk):.2f} s; worker seconds (s) {r_s.worker_seconds:.1f}")
+    print(f"load after: {uptime()}")
+
+
+if __name__ == "__main__":
+    main()
