@@ -20,7 +20,6 @@ bit-identical feasible sets (checked). Targets (issue 15): ts/t2 ≥ 1.7 and ove
 from __future__ import annotations
 
 import argparse
-import logging
 import os
 import subprocess
 import sys
@@ -35,7 +34,7 @@ sys.path.insert(0, str(ROOT))  # run from a checkout
 from gen.planners.skip import feasibility_search  # noqa: E402
 from gen.runtime import load_kernels  # noqa: E402
 from gen.spec import load_spec  # noqa: E402
-from gen.sweep import BLOCK, SweepOptions  # noqa: E402
+from gen.sweep import BLOCK, SweepOptions, local_cluster  # noqa: E402
 
 
 def uptime() -> str:
@@ -87,8 +86,7 @@ def main(argv=None):
     rows, cpus = {}, {}
     for workers in (2, 1):
         began = time.perf_counter()
-        with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                      dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+        with local_cluster(workers) as cluster:  # the command's own: 1 thread each, its worker environment
             address = cluster.scheduler_address
             warm = SweepOptions(scheduler=address, chunk_size=BLOCK)
             feasibility_search(k, box.lower, box.upper, n_samples=BLOCK * workers, seed=args.seed + 1,

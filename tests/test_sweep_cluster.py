@@ -12,7 +12,6 @@ seconds to tens of seconds: the whole module is in the slow tier.
 from __future__ import annotations
 
 import json
-import logging
 import os
 import signal
 import subprocess
@@ -29,7 +28,7 @@ from conftest import ROOT, run_cli, subprocess_env
 from gen.planners.skip import SkipChunk, check_chunk, feasibility_search
 from gen.runtime import load_kernels
 from gen.spec import load_spec
-from gen.sweep import SweepError, SweepOptions, kernel_ref, make_chunks, open_sweep
+from gen.sweep import SweepError, SweepOptions, kernel_ref, local_cluster, make_chunks, open_sweep
 
 pytestmark = pytest.mark.slow
 
@@ -51,10 +50,8 @@ def _resource_tracker(p) -> bool:
 @pytest.fixture(scope="module")
 def cluster():
     before = {p.pid for p in psutil.Process().children(recursive=True)}
-    c = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                 silence_logs=logging.ERROR)
-    yield c
-    c.close()
+    with local_cluster(2) as c:  # LocalCluster(n_workers=2, threads_per_worker=1), as the command starts it
+        yield c
     deadline = time.monotonic() + 20
     while time.monotonic() < deadline:
         left = [p for p in psutil.Process().children(recursive=True) if p.pid not in before and p.is_running()

@@ -21,7 +21,7 @@ box from the sample stream of :mod:`gen.sweep.stream` (sample i from the
 (:class:`SkipChunk`, ``chunk_size`` samples, default 10⁴) that are drawn *and checked* by
 :func:`check_chunk` — in this process, on a LocalCluster or on a dask.distributed scheduler
 (``sweep=`` :class:`gen.sweep.SweepOptions`); the feasible set is the same, bit for bit, in
-every case (tests/test_sweep_skip.py).
+every case (tests/test_sweep.py, tests/test_sweep_cluster.py).
 
 **Algorithm 2** (:func:`adaptive_check`): from ``λ = 0``, ``Ψ_λ = max_i Ψ_i(λ, σ)``; reject
 when ``Ψ_λ > −ε_p`` (or Ψ is not finite); otherwise step ``Δλ = −Ψ_λ/S_max`` (the last step
@@ -32,7 +32,9 @@ the paper's line 3) is ``slope_safety × max |∂Ψ_i/∂λ|`` over a uniform gr
 ``slope_grid`` λ values from the emitted derivative kernel; the default factor 1.5 on a
 257-point grid is a heuristic (the grid maximum misses the true one by
 ``≤ h²/8 · max|Ψ''|``); the tests confirm every accepted σ on 10⁴ uniform λ per phase. All
-samples are stepped together: one kernel call per step for the whole batch. A sample still
+samples of a batch (a chunk) are stepped together: one kernel call per step for the whole
+batch, so a chunk costs about (its slowest sample's steps) × (one call's fixed cost) plus
+its points — small chunks pay the fixed cost more often. A sample still
 unfinished after ``max_steps`` steps is rejected (counted in ``gave_up``).
 
 **Algorithm 3** (:func:`local_optimization`): the feasible sample of least cost H, then

@@ -19,9 +19,9 @@ Nothing here knows about a planner; dask is imported only when a cluster is used
 
 from .kernels import KernelRef, kernel_ref
 from .progress import ProgressLine, format_eta
-from .run import ENV_SCHEDULER, Sweep, SweepError, SweepOptions, machine_workers, open_sweep, resolve_mode
+from .run import ENV_SCHEDULER, Sweep, SweepError, SweepOptions, local_cluster, machine_workers, open_sweep, resolve_mode
 from .stream import BLOCK, Chunk, check_chunk_size, draw_uniform, make_chunks
 
 __all__ = ["BLOCK", "Chunk", "make_chunks", "draw_uniform", "check_chunk_size", "KernelRef", "kernel_ref",
-           "SweepOptions", "Sweep", "SweepError", "open_sweep", "resolve_mode", "machine_workers", "ENV_SCHEDULER",
+           "SweepOptions", "Sweep", "SweepError", "open_sweep", "local_cluster", "resolve_mode", "machine_workers", "ENV_SCHEDULER",
            "ProgressLine", "format_eta"]

@@ -28,7 +28,7 @@ import uuid
 from dataclasses import dataclass
 from typing import Callable
 
-__all__ = ["SweepOptions", "Sweep", "SweepError", "open_sweep", "resolve_mode", "machine_workers", "ENV_SCHEDULER"]
+__all__ = ["SweepOptions", "Sweep", "SweepError", "open_sweep", "local_cluster", "resolve_mode", "machine_workers", "ENV_SCHEDULER"]
 
 ENV_SCHEDULER = "NHGEN_SCHEDULER"
 DEFAULT_CHUNK = 10_000
@@ -131,14 +131,28 @@ class Sweep:
 def _worker_environ():
     """The environment of the LocalCluster's worker processes: dask's defaults (one BLAS/OpenMP
     thread) without its ``MALLOC_TRIM_THRESHOLD_`` — that setting pins glibc's mmap threshold,
-    so every large numpy temporary of a kernel call is a fresh mmap with page faults (measured:
-    1.3–1.6× the CPU time of the same chunk in a plain process)."""
+    (mallopt(3): setting it disables the dynamic mmap threshold), so large numpy temporaries
+    of a kernel call are mapped afresh each time (measured: 1.3–1.6× the CPU time of the same
+    chunk in a plain process). Nannies copy this environment into this process's
+    ``os.environ`` before spawning, so it must be right for the first cluster already."""
     import dask
 
     environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
     environ.pop("MALLOC_TRIM_THRESHOLD_", None)
     with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
         yield
+
+
+@contextlib.contextmanager
+def local_cluster(n_workers: int):
+    """A LocalCluster of ``n_workers`` processes, one thread each, no dashboard, quiet logs,
+    the workers' environment of :func:`_worker_environ`; closed on exit."""
+    _quiet_logs()
+    from distributed import LocalCluster
+
+    with _worker_environ(), LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                                         dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+        yield cluster
 
 
 def _quiet_logs():
@@ -158,7 +172,7 @@ def open_sweep(options: SweepOptions | None, n_tasks: int, say: Callable | None 
         yield Sweep("serial")
         return
     _quiet_logs()
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if mode == "scheduler":
         try:
@@ -170,8 +184,6 @@ def open_sweep(options: SweepOptions | None, n_tasks: int, say: Callable | None 
             say(f"sweep: {n_tasks} chunks on the scheduler at {arg} ({n} workers)")
             yield Sweep("scheduler", client, f"the scheduler at {arg}")
         return
-    with _worker_environ(), LocalCluster(n_workers=arg, threads_per_worker=1, processes=True,
-                                         dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
-            Client(cluster) as client:
+    with local_cluster(arg) as cluster, Client(cluster) as client:
         say(f"sweep: {n_tasks} chunks on a local cluster of {arg} worker processes (1 thread each)")
         yield Sweep("local", client, f"a local cluster of {arg} workers")
