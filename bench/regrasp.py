@@ -15,8 +15,16 @@ uniformly in the test's box Σ; a *check* is one σ evaluated on T uniform λ po
   (with the slope bound S_max from ``dpsi_dlam`` on its 257-point grid) and stepping only
   (S_max precomputed).
 
-(a) and (b) are checked to agree (max |diff| < 1e-9 on all N × T × 43 values, NaN in the
-same places) before anything is timed. Times are best of k.
+With ``--compiled`` (issue 16, point 9) also, on one thread:
+
+- (d) the compiled C backend (``--backend c``, built with the system compiler): its batched
+  ``psi`` exactly as (a), ``threads=1``; and SKIP's ``adaptive_check`` on it (d');
+- (e) CasADi's *compiled* Ψ: ``compile_c`` (CasADi's C code generator, ``cc -O3``) of ``psi``,
+  ``.map(T)``, called once per sample through ``Function.buffer()`` (no DM conversion; σ
+  rebound per sample) — the strongest per-sample CasADi baseline.
+
+(a), (b), (d) and (e) are checked to agree (max |diff| < 1e-9 on all N × T × 43 values, NaN
+in the same places) before anything is timed. Times are best of k.
 """
 
 from __future__ import annotations
@@ -34,7 +42,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a check
 import casadi as ca  # noqa: E402
 
 from gen.dynamics import Link, planar_arm  # noqa: E402
-from gen.emit import render_module, write_tree_atomic  # noqa: E402
+from gen.emit import render_files, render_module, write_tree_atomic  # noqa: E402
 from gen.planners.skip import adaptive_check, slope_bound  # noqa: E402
 from gen.regrasp import RegraspTask, regrasp_module, regrasp_motion  # noqa: E402
 from gen.runtime import load_kernels  # noqa: E402
@@ -56,14 +64,49 @@ def best_of(fn, repeats):
     return best, result
 
 
-def build(root: Path):
+def build(root: Path, compiled=False):
     began = time.perf_counter()
     module = regrasp_module("regrasp3", regrasp_motion(planar_arm(LINKS), RegraspTask()))
     files = {"numpy_kernels.py": render_module(module, "numpy"),
              "casadi_kernels.py": render_module(module, "casadi")}
+    if compiled:
+        files.update(render_files(module, "c"))
     write_tree_atomic(root / "regrasp3", files)
     k, kc = load_kernels(root / "regrasp3"), load_kernels(root / "regrasp3", "casadi")
     return k, kc, time.perf_counter() - began
+
+
+class OneThread:
+    """The compiled module with every kernel on one thread (``threads=1``)."""
+
+    def __init__(self, module):
+        self.module = module
+        self.psi = lambda lam, sigma, p=None: module.psi(lam, sigma, p, threads=1)
+        self.dpsi_dlam = lambda lam, sigma, p=None: module.dpsi_dlam(lam, sigma, p, threads=1)
+        self.CONSTRAINTS = module.CONSTRAINTS
+
+
+def casadi_buffer_checks(f_map_ext, sigma, lam_row, p, values=False):
+    """Per sample, one call of the compiled, mapped Ψ through ``Function.buffer()``: the
+    (43, T) column-major result is a (T, 43) C-order array; σ is rebound per sample."""
+    buf, evaluate = f_map_ext.buffer()
+    lam_c = np.ascontiguousarray(lam_row, dtype=float)
+    p_c = np.ascontiguousarray(p, dtype=float)
+    out = np.empty((lam_row.size, 43))
+    buf.set_arg(0, memoryview(lam_c))
+    buf.set_arg(2, memoryview(p_c))
+    buf.set_res(0, memoryview(out))
+    rows = np.ascontiguousarray(sigma, dtype=float)
+    ok = np.empty(len(sigma), dtype=bool)
+    kept = np.empty((len(sigma),) + out.shape) if values else None
+    with np.errstate(invalid="ignore"):
+        for i in range(len(rows)):
+            buf.set_arg(1, memoryview(rows[i]))
+            evaluate()
+            ok[i] = np.all(out <= 0.0)
+            if values:
+                kept[i] = out
+    return kept if values else ok
 
 
 def numpy_values(k, sigma, lam, p, block):
@@ -114,13 +157,23 @@ def main(argv=None):
     ap.add_argument("--block", type=int, default=250, help="samples per numpy kernel call [250]")
     ap.add_argument("--repeats", type=int, default=None, help="best of k [5; quick 2]")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--compiled", action="store_true",
+                    help="also (d) the compiled C backend and (e) CasADi's compiled psi through buffer()")
     args = ap.parse_args(argv)
     N = args.n or (200 if args.quick else 1000)
     T = args.t
     reps = args.repeats or (2 if args.quick else 5)
 
     with tempfile.TemporaryDirectory() as tmp:
-        k, kc, t_build = build(Path(tmp))
+        k, kc, t_build = build(Path(tmp), args.compiled)
+        if args.compiled:
+            began = time.perf_counter()
+            k_c = load_kernels(Path(tmp) / "regrasp3", "c")
+            k_c.build()
+            k1 = OneThread(k_c)
+            f_ext = kc.compile_c(Path(tmp) / "casadi_c", names=("psi",))["psi"]
+            f_ext_map = f_ext.map("psi_map", "serial", T, [1, 2], [])  # σ and p shared by the T points
+            t_compile = time.perf_counter() - began
     p = np.array([k.PARAMS[name] for name in k.PARAMS])
     sigma = np.random.default_rng(args.seed).uniform(LOWER, UPPER, (N, LOWER.size))
     lam = np.linspace(0.0, 1.0, T)
@@ -143,6 +196,16 @@ def main(argv=None):
           f"{nan_a.sum()} NaN in both")
     if not diff < 1e-9:
         raise SystemExit(f"numpy and casadi disagree: max |diff| = {diff:.3e} >= 1e-9")
+    if args.compiled:
+        for name, other in (("compiled C backend", numpy_values(k1, sigma, lam, p, args.block)),
+                            ("CasADi compiled psi via buffer()",
+                             casadi_buffer_checks(f_ext_map, sigma, lam_row, p, values=True))):
+            if not np.array_equal(nan_a, np.isnan(other)):
+                raise SystemExit(f"{name}: NaN pattern differs from numpy")
+            d = float(np.max(np.abs(a[both] - other[both]))) if both.any() else 0.0
+            print(f"validation: max |numpy - {name}| = {d:.2e}; C library and CasADi build {t_compile:.1f} s")
+            if not d < 1e-9:
+                raise SystemExit(f"numpy and {name} disagree: max |diff| = {d:.3e} >= 1e-9")
     with np.errstate(invalid="ignore"):
         dense_ok = np.all(a <= 0.0, axis=(1, 2))
     del a, b
@@ -165,6 +228,15 @@ def main(argv=None):
              f"{check.feasible.sum()} feasible, {check.evaluations} psi pts, mean {check.steps.mean():.0f} steps"),
             ("(c') adaptive_check, S_max given", t_step, "stepping only"),
             ("(b') casadi point by point (reference)", t_pt * N / n_pt, f"first {n_pt} samples, scaled to N")]
+    if args.compiled:
+        t_c, ok_c = best_of(lambda: numpy_checks(k1, sigma, lam, p, args.block), reps)
+        t_buf, ok_buf = best_of(lambda: casadi_buffer_checks(f_ext_map, sigma, lam_row, p), max(1, min(reps, 3)))
+        t_cskip, check_c = best_of(lambda: adaptive_check(k1, sigma, p, EPS_P), max(1, min(reps, 3)))
+        assert np.array_equal(ok_c, dense_ok) and np.array_equal(ok_buf, dense_ok)
+        rows += [("(d) compiled C backend psi, N x T, 1 thread", t_c, f"{ok_c.sum()} feasible"),
+                 ("(d') SKIP adaptive_check on (d)", t_cskip,
+                  f"{check_c.feasible.sum()} feasible (numpy: {check.feasible.sum()})"),
+                 ("(e) casadi compiled psi.map(T), buffer()", t_buf, f"{ok_buf.sum()} feasible")]
     print(f"\n{'method':40s} {'time [s]':>9s} {'checks/s':>10s} {'us/check':>9s}  notes")
     for name, secs, note in rows:
         print(f"{name:40s} {secs:9.4f} {N / secs:10.0f} {1e6 * secs / N:9.1f}  {note}")
@@ -177,6 +249,12 @@ def main(argv=None):
     dense_not_acc = int(np.sum(~check.feasible & dense_ok))
     print(f"SKIP vs dense T-grid decisions: {acc_not_dense} accepted-but-dense-infeasible, "
           f"{dense_not_acc} dense-feasible-but-rejected (margin eps_p = {EPS_P}), gave up {check.gave_up}")
+    if args.compiled:
+        r_b, r_e = t_ca / t_c, t_buf / t_c
+        print(f"compiled Psi checks: (d)/(b) = {r_b:.1f}x (target >= 50x: {'met' if r_b >= 50 else 'NOT met'}); "
+              f"(d)/(e) = {r_e:.1f}x (target >= 5x: {'met' if r_e >= 5 else 'NOT met'}); "
+              f"(d)/(a) = {t_np / t_c:.1f}x; SKIP (d')/(c) = {t_skip / t_cskip:.1f}x")
+        print(f"C library: {k_c.BUILD_INFO.get('flags', '')}")
     print(f"casadi {ca.__version__}, numpy {np.__version__}")
 
 
