@@ -111,6 +111,20 @@ def test_kernel_reference_names_the_folder_and_the_file(tmp_path):
         KernelRef(str(tmp_path / "absent"), "numpy", "numpy_kernels.py", ref.sha256).load()
 
 
+def test_a_compiled_module_is_built_and_kept_to_one_thread_on_a_worker(tmp_path):
+    folder = tmp_path / "fake"
+    folder.mkdir()
+    (folder / "c_kernels.py").write_text(
+        "KERNELS = ('psi',)\nBUILT = []\n"
+        "def build():\n    BUILT.append(1)\n"
+        "def psi(lam, sigma, p=None, *, threads=None):\n    return threads\n")
+    module = load_kernels(folder, "c")
+    ref = kernel_ref(module)
+    assert ref.backend == "c"
+    loaded = ref.load()
+    assert loaded.psi(None, None) == 1 and loaded.BUILT == [1]  # built once, one thread per worker
+
+
 # ---------------------------------------------------------------- SKIP's chunked search, here
 
 def test_chunked_search_equals_one_unchunked_check():
