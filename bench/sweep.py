@@ -10,16 +10,20 @@ three ways, in the same run:
   submission, pickling of the tasks and results, the scheduler's round trips, the kernels
   loaded on the worker) — *the scheduling overhead* is ``(t1 − ts)/ts`` in wall time, and
   the same in CPU seconds (this process plus the workers' processes, ``process_time``),
-  which other jobs on a shared machine disturb less.
+  which other jobs on a shared machine disturb less; "in chunks" is the CPU time of the
+  computing thread inside the chunks only (``thread_time``), so the difference is dask's.
 
-Clusters are started (and their workers made to load the kernels, by a one-chunk warm-up
-sweep) before the clock runs; the start-up time is printed apart. All three runs must give
+Both clusters are started (and their workers made to load the kernels, by a one-chunk
+warm-up sweep) before the clock runs; the start-up time is printed apart. ``--repeats R``
+runs R rounds of (s), (2), (1) in turn and takes the best of each, so slow drifts of a
+shared machine's load hit the three alike. All three runs must give
 bit-identical feasible sets (checked). Targets (issue 15): ts/t2 ≥ 1.7 and overhead ≤ 5 %.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import subprocess
 import sys
@@ -68,6 +72,7 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--kernels", default=str(ROOT / "generated" / "planar3r_regrasp"), help="generated module folder")
     ap.add_argument("--backend", default="numpy", help="numpy [default] or c (built on first use)")
+    ap.add_argument("--repeats", type=int, default=1, help="rounds of (s), (2), (1), interleaved; best of [1]")
     args = ap.parse_args(argv)
     import distributed
 
@@ -80,34 +85,40 @@ def main(argv=None):
           f"[{args.backend}]; dask {distributed.__version__}, numpy {np.__version__}, {os.cpu_count()} CPUs")
     print(f"load before: {uptime()}")
 
-    t_s, c_s, r_s = run(k, box, n, args.seed, SweepOptions(serial=True, chunk_size=chunk))
-    print(f"(s) serial           {t_s:9.2f} s wall {c_s:9.2f} s CPU  {n / t_s:8.0f} checks/s  "
-          f"{len(r_s.index)} feasible   [{uptime()}]")
-    rows, cpus = {}, {}
-    for workers in (2, 1):
-        began = time.perf_counter()
-        with local_cluster(workers) as cluster:  # the command's own: 1 thread each, its worker environment
-            address = cluster.scheduler_address
-            warm = SweepOptions(scheduler=address, chunk_size=BLOCK)
+    with contextlib.ExitStack() as stack:
+        clusters = {}
+        for workers in (2, 1):  # both started first, so the rounds below interleave the three ways
+            began = time.perf_counter()
+            cluster = stack.enter_context(local_cluster(workers))  # the command's own recipe
+            warm = SweepOptions(scheduler=cluster.scheduler_address, chunk_size=BLOCK)
             feasibility_search(k, box.lower, box.upper, n_samples=BLOCK * workers, seed=args.seed + 1,
                                max_steps=1, sweep=warm)  # every worker imports the kernels
-            started = time.perf_counter() - began
-            with distributed.Client(cluster) as client:
-                t, c, r = run(k, box, n, args.seed, SweepOptions(scheduler=address, chunk_size=chunk), client)
-        if not same(r, r_s):
-            raise SystemExit(f"{workers} workers: the feasible set differs from the serial run")
-        rows[workers], cpus[workers] = t, c
-        print(f"({workers}) {workers} worker{'s' if workers > 1 else ' '}        {t:9.2f} s wall {c:9.2f} s CPU  "
-              f"{n / t:8.0f} checks/s  identical to (s); cluster start + warm-up {started:.1f} s   [{uptime()}]")
-    speedup = t_s / rows[2]
-    overhead = (rows[1] - t_s) / t_s
-    print(f"\nCPU seconds (client + workers' processes): overhead of (1) over (s) "
-          f"{100 * (cpus[1] - c_s) / c_s:+.1f} %, of (2) {100 * (cpus[2] - c_s) / c_s:+.1f} % "
-          "(the wall-time ratios below also carry the other jobs on the machine)")
+            clients = stack.enter_context(distributed.Client(cluster))
+            clusters[workers] = (cluster.scheduler_address, clients)
+            print(f"cluster of {workers}: start + warm-up {time.perf_counter() - began:.1f} s")
+        best = {}
+        reference = None
+        for round_ in range(1, args.repeats + 1):
+            for label, sweep, client in (("s", SweepOptions(serial=True, chunk_size=chunk), None),
+                                         *((w, SweepOptions(scheduler=a, chunk_size=chunk), c)
+                                           for w, (a, c) in clusters.items())):
+                t, c, r = run(k, box, n, args.seed, sweep, client)
+                reference = reference or r
+                if not same(r, reference):
+                    raise SystemExit(f"({label}): the feasible set differs from the serial run")
+                name = "serial   " if label == "s" else f"{label} worker{'s' if label > 1 else ' '}"
+                print(f"round {round_} ({label}) {name} {t:8.2f} s wall {c:8.2f} s CPU ({r.worker_cpu_seconds:7.2f} "
+                      f"in chunks)  {n / t:6.0f} checks/s  {len(r.index)} feasible  [{uptime()}]")
+                if label not in best or t < best[label][0]:
+                    best[label] = (t, c, r.worker_cpu_seconds)
+    (t_s, c_s, k_s), (t_2, c_2, _), (t_1, c_1, k_1) = best["s"], best[2], best[1]
+    speedup, overhead = t_s / t_2, (t_1 - t_s) / t_s
+    print(f"\nbest of {args.repeats} rounds (all runs identical to the serial feasible set):")
+    print(f"CPU seconds (client + workers' processes): (1) over (s) {100 * (c_1 - c_s) / c_s:+.1f} %, "
+          f"(2) over (s) {100 * (c_2 - c_s) / c_s:+.1f} %; in chunks only, (1) over (s) {100 * (k_1 - k_s) / k_s:+.1f} %")
     print(f"speed-up ts/t2 = {speedup:.2f}x (target >= 1.7: {'met' if speedup >= 1.7 else 'NOT met'})")
     print(f"scheduling overhead (t1 - ts)/ts = {100 * overhead:+.1f} % (target <= 5 %: "
           f"{'met' if overhead <= 0.05 else 'NOT met'})")
-    print(f"per chunk: serial {t_s / -(-n // chunk):.2f} s; worker seconds (s) {r_s.worker_seconds:.1f}")
     print(f"load after: {uptime()}")
 
 
