@@ -28,12 +28,12 @@ from conftest import EXAMPLES, run_cli, subprocess_env
 
 pytestmark = pytest.mark.slow  # generates and compiles: the full tier only
 
-NAMES = ("harmonic_on_plane", "sphere_on_sphere", "sphere_on_plane", "torus_on_plane")
+NAMES = ("harmonic_on_plane", "sphere_on_sphere", "chained_form", "sphere_on_plane", "torus_on_plane")
 RTOL = 1e-13
 GCC = shutil.which("gcc")
 # elevation-type coordinates whose cosine divides (1/cos, tan): near-singular at ±π/2
 NEAR = {"harmonic_on_plane": ("v_o",), "sphere_on_sphere": ("u_f", "u_o"), "sphere_on_plane": ("u_o",),
-        "torus_on_plane": ()}
+        "torus_on_plane": (), "chained_form": ()}
 
 
 @pytest.fixture(scope="module")
@@ -109,7 +109,7 @@ def _arguments(ev, x, rng):
             for i, buffer in enumerate(ev.inputs)]
 
 
-@pytest.mark.parametrize("name", NAMES[:2])
+@pytest.mark.parametrize("name", NAMES[:3])
 @pytest.mark.parametrize("near", (False, True), ids=("random", "near-singular"))
 def test_single_point_paths_agree_with_numpy(built, name, near):
     """Every kernel, one point at a time: the bound kernel (run on its buffers and called with
@@ -136,8 +136,10 @@ def test_single_point_paths_agree_with_numpy(built, name, near):
                 _close(ev.out, want, f"{kernel} run()", near, noise)
                 wrapper = getattr(ck, kernel)
                 extra = {"check": False} if "check" in inspect.signature(wrapper).parameters else {}
-                _close(wrapper(*args, **({"p": p} if "p" in inspect.signature(wrapper).parameters else {}), **extra),
-                       want, f"{kernel} wrapper 1-D", near, noise)
+                with_p = {"p": p} if "p" in inspect.signature(wrapper).parameters else {}
+                _close(wrapper(*args, **with_p, **extra), want, f"{kernel} wrapper 1-D", near, noise)
+                if extra and not near:  # with the domain check (the compiled one-point check_domain)
+                    _close(wrapper(*args, **with_p), want, f"{kernel} wrapper 1-D, check=True")
             batch = ck.point(kernel, p, count=len(X))
             args = _arguments(batch, X, rng)
             assert batch(*args) is batch.out and batch.out.shape == (len(X),) + ev.out.shape
