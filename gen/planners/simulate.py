@@ -29,6 +29,7 @@ unless ``stop_margin`` is given): when a margin crosses it the integration stops
 from __future__ import annotations
 
 import functools
+import inspect
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -133,9 +134,11 @@ class _NumpyPoint:
     module's ``k.point(name, p)``: input buffers ``inputs`` (in argument order, the
     parameters excluded), ``out``, and ``run()`` → how many entries of ``out`` are not finite."""
 
-    def __init__(self, k, name, sizes, p, checked):
+    def __init__(self, k, name, sizes, p):
         self.inputs = tuple(np.zeros(size) for size in sizes)
-        self._call = functools.partial(getattr(k, name), *self.inputs, p, **({"check": False} if checked else {}))
+        kernel = getattr(k, name)
+        checked = "check" in inspect.signature(kernel).parameters
+        self._call = functools.partial(kernel, *self.inputs, p, **({"check": False} if checked else {}))
         with np.errstate(all="ignore"):
             self.out = np.array(self._call(), dtype=float)
 
@@ -152,7 +155,7 @@ def bind_point(k, name, p=None):
         return k.point(name, p)
     n, m = len(k.STATE), len(getattr(k, "INPUTS", ()))
     sizes = {"rhs": (n, m)}.get(name, (n,))
-    return _NumpyPoint(k, name, sizes, p, checked=name != "domain_margins")
+    return _NumpyPoint(k, name, sizes, p)
 
 
 class _Margins:
@@ -246,7 +249,7 @@ def _point_rhs(R, u, law, L, finite, general):
     shape is not (m,) goes through ``general`` (the batch kernels' broadcasting)."""
     X, U = R.inputs
     out, run = R.out, R.run
-    if law is None and not callable(u):
+    if law is None and not callable(u) and np.shape(u) == U.shape:
         U[...] = u
 
         def f(t, y):
