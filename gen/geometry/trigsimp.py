@@ -93,7 +93,10 @@ def _trigs(x) -> bool:
     return x.has(TrigonometricFunction)
 
 
+@_memoised
 def _objective(x):
+    """The greedy tree's measure (sympy's ``Lops``): the candidates of one step are mostly
+    the same few expressions, so their counts are remembered too."""
     return (L(x), x.count_ops(), _nodes(x), len(x.args), x.is_Add)
 
 
