@@ -21,6 +21,7 @@ import argparse
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tarfile
@@ -61,7 +62,12 @@ def run_once(tree: Path, example: Path, out: Path, cpu: int | None):
     start = time.perf_counter()
     child = subprocess.Popen(command, cwd=tree, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                              preexec_fn=pin)
-    _, status, usage = os.wait4(child.pid, 0)
+    try:
+        _, status, usage = os.wait4(child.pid, 0)
+    except BaseException:  # interrupted: do not leave the generation running
+        child.kill()
+        child.wait()
+        raise
     wall = time.perf_counter() - start
     stderr = child.stderr.read().decode(errors="replace")
     child.stderr.close()
@@ -95,6 +101,7 @@ def main(argv=None) -> int:
     parser.add_argument("--only", default="", help="comma-separated example names (default: all)")
     parser.add_argument("--json", type=Path, help="also write the figures to this file")
     args = parser.parse_args(argv)
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # so the temporary folder is removed
     cpu = None if args.cpu < 0 else args.cpu
     examples = sorted((ROOT / "examples").glob("*.yaml"))
     if args.only:
