@@ -1,8 +1,12 @@
 """Issue 11: gait plans on the generated four-finger kernels (gen/planners/gait.py, nhgen gait).
 
 References: the target orientation is the hand-written quaternion (cos θ/2, sin θ/2 · axis)
-of the palm-frame rotation (the object starts at the identity); at least three fingers in
-contact is read from each step's stratum; gaps are read from the simulated states.
+of the palm-frame rotation (the object starts at the identity); the nominal contact
+coordinates at the goal are the hand-written sphere chart inverted at the station directions
+turned into the object's frame; at least three fingers in contact is read from each step's
+stratum; gaps are read from the simulated states; the lifted fingers' clearance is the distance
+of the fingertip sphere's centre to the object, minimised over the object's hand-written chart,
+less the tip radius; force-closure margins are recomputed exactly at the plan's states.
 """
 
 import json
@@ -11,7 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gen.planners.gait import GaitError, initial_state, plan_gait
+from gen.planners.closure import grasp_margin
+from gen.planners.gait import GaitError, initial_state, plan_gait, stations
 from gen.runtime import load_kernels
 
 pytestmark = pytest.mark.slow  # builds/derives for seconds per test: the full tier only
@@ -19,6 +24,23 @@ pytestmark = pytest.mark.slow  # builds/derives for seconds per test: the full t
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "four_fingers_sphere.yaml"
 LIFT = 0.1  # the stated clearance of a lifted finger (plan_gait's default lift_height)
+R_O, R_F = 4.0, 1.375  # examples/four_fingers_sphere.yaml
+
+
+def ball(u, v, r=R_O):
+    return r * np.array([np.cos(u) * np.cos(v), -np.cos(u) * np.sin(v), np.sin(u)])
+
+
+def nominal_goal(axis, degrees):
+    """(N, 2) object coordinates (u, v) of the points facing the stations after the turn: the
+    station d seen in the turned object's frame is Rot(−θ·axis) d (Rodrigues, written here)."""
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    th = -np.radians(degrees)
+    out = []
+    for d in stations(a, 4):
+        b = d * np.cos(th) + np.cross(a, d) * np.sin(th) + a * (a @ d) * (1 - np.cos(th))
+        out.append((np.arcsin(b[2]), np.arctan2(-b[1], b[0])))
+    return np.array(out)
 
 
 @pytest.fixture(scope="module")
@@ -52,19 +74,26 @@ def check_plan(k, plan, axis, degrees):
     assert plan.worst_margin > 0.05 and plan.min_contacts == 3
     lifted = {step.finger for step in plan.steps if step.kind == "lift"}
     assert lifted == set(k.FINGERS)  # every finger gaits
+    goal = nominal_goal(axis, degrees)
+    for i in range(4):  # the object coordinates end on the nominal path's end (v modulo 2π)
+        u, v = plan.final[5 * i + 2], plan.final[5 * i + 3]
+        assert abs(u - goal[i, 0]) < 1e-9 and abs(np.angle(np.exp(1j * (v - goal[i, 1])))) < 1e-9
+        # α_f and ψ are held by the nominal path
+        np.testing.assert_allclose(plan.final[[5 * i, 5 * i + 1, 5 * i + 4]], plan.x0[[5 * i, 5 * i + 1, 5 * i + 4]],
+                                   atol=1e-9)
 
 
 def test_gait_60_degrees_about_minus1_1_1(k):
     plan = plan_gait(k, [-1, 1, 1], np.radians(60))
     check_plan(k, plan, [-1, 1, 1], 60)
-    assert plan.contact_error < 5e-3
+    assert plan.contact_error < 1e-9 and plan.contact_error_along < 5e-3
 
 
 @pytest.mark.slow
 def test_gait_180_degrees_about_z(k):
     plan = plan_gait(k, [0, 0, 1], np.pi)
     check_plan(k, plan, [0, 0, 1], 180)
-    assert plan.contact_error < 2e-2
+    assert plan.contact_error < 1e-9
 
 
 @pytest.mark.slow
@@ -77,8 +106,67 @@ def test_a_gait_that_would_lose_force_closure_is_refused(k):
     x0 = initial_state(k, [0, 0, 1])
     for i in range(4):  # every contact in one cap: three of them cannot hold the ball
         x0[5 * i + 2], x0[5 * i + 3] = 1.2, i * np.pi / 2
-    with pytest.raises(GaitError, match="force closure lost"):
+    with pytest.raises(GaitError, match="force closure lost at the start"):
         plan_gait(k, [0, 0, 1], np.radians(30), x0=x0)
+
+
+def cap_state(k, polar):
+    """Every contact at ``polar`` from +z, 90° apart in azimuth (the object at the identity)."""
+    x = np.zeros(len(k.STATE))
+    x[k.STATE.index("q_w")] = 1.0
+    for i, d in enumerate(cap(polar)):
+        x[5 * i + 2], x[5 * i + 3] = np.arcsin(d[2]), np.arctan2(-d[1], d[0])
+    return x
+
+
+def cap(polar):
+    return np.array([[np.sin(polar) * np.cos(t), np.sin(polar) * np.sin(t), np.cos(polar)]
+                     for t in np.arange(4) * np.pi / 2 + 0.3])
+
+
+def test_a_gait_that_loses_force_closure_on_the_way_is_refused(k):
+    """A start in force closure (contacts 60° from +z) whose stations lie in a smaller cap
+    (45°): the gait carries the contacts into the cap, where four contacts no longer hold the
+    ball, and the plan is refused during a step, not at the start."""
+    x0 = cap_state(k, np.radians(60))
+    assert min(grasp_margin(k, x0, s) for s in k.STRATA) > 0.03
+    assert grasp_margin(k, cap_state(k, np.radians(45)), "S_B") <= 0
+    with pytest.raises(GaitError, match=r"force closure lost during step \d+ \((roll|slide|lift|lower) on S_"):
+        plan_gait(k, [0, 0, 1], np.radians(6), x0=x0, directions=cap(np.radians(45)), segments=2)
+
+
+def test_force_closure_bounds_hold_at_every_state_of_a_plan(k):
+    """The planner's per-step margin is a lower bound of the exact margin at each step's end
+    (recomputed here), and not a vacuous one."""
+    plan = plan_gait(k, [-1, 1, 1], np.radians(6))
+    exact = [grasp_margin(k, x, step.stratum) for step, x in zip(plan.steps, plan.states[1:])]
+    bounds = plan.margins[:len(plan.steps)]
+    assert all(b <= e + 1e-12 for b, e in zip(bounds, exact))
+    assert plan.worst_margin > 0.5 * min(exact) > 0
+    assert plan.closure_samples > 4 * plan.closure_hulls  # most states are bounded, not hulled
+
+
+def test_lifted_fingers_clear_the_object_on_the_offset_surface(k):
+    """Every sampled state of every slide: the fingertip sphere's centre, placed along the
+    object's normal at gap h from the facing point, is at least LIFT from the object's surface
+    offset by the tip radius — the distance minimised over the chart by scipy, not read from h."""
+    from scipy.optimize import minimize
+
+    plan = plan_gait(k, [-1, 1, 1], np.radians(6))
+    assert plan.clearance == pytest.approx(LIFT, abs=1e-12)
+    worst, slides = np.inf, 0
+    for step, before, after in zip(plan.steps, plan.states[:-1], plan.states[1:]):
+        if step.kind != "slide":
+            continue
+        slides += 1
+        i = list(k.FINGERS).index(step.finger)
+        for x in (before, after):
+            u, v, h = x[5 * i + 2], x[5 * i + 3], x[k.STATE.index(f"h_{step.finger}")]
+            centre = ball(u, v, R_O + R_F + h)  # outward normal of a ball centred at the origin
+            gap = minimize(lambda w: np.sum((ball(*w) - centre) ** 2), [u + 0.05, v - 0.05],
+                           method="Nelder-Mead", options={"xatol": 1e-10, "fatol": 1e-14}).fun
+            worst = min(worst, np.sqrt(gap) - R_F)
+    assert slides > 10 and worst >= LIFT - 1e-6
 
 
 def test_cli_writes_plan_json(tmp_path, capsys):
@@ -94,7 +182,7 @@ def test_cli_writes_plan_json(tmp_path, capsys):
                 "min_contacts", "steps"):
         assert key in data, key
     assert data["kind"] == "gait" and data["min_contacts"] == 3 and data["orientation_error_rad"] < 1e-6
-    assert {s["kind"] for s in data["steps"]} == {"move", "lift", "slide", "lower", "bracket"}
+    assert {s["kind"] for s in data["steps"]} == {"move", "roll", "lift", "slide", "lower"}
 
 
 @pytest.mark.parametrize("rotate", ["z", "w:30", "0,0,0:30", "z:0", "z:abc"])
@@ -131,7 +219,7 @@ def test_fingers_in_contact_keep_contact_along_a_plan_as_rigid_bodies(k):
     slot = {"omega_x": 2, "omega_y": 3}
     worst = 0.0
     for step, expected in zip(plan.steps, plan.states[1:]):
-        if step.kind not in ("move", "bracket"):  # the in-contact fingers do not move relative to the object
+        if step.kind not in ("move", "roll"):  # the in-contact fingers do not move relative to the object
             x = expected
             if step.kind == "lower":  # the free-flying fingertip is placed at its new contact
                 i = list(k.FINGERS).index(step.finger)

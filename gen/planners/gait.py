@@ -243,16 +243,17 @@ def _nominal(axis, angle, q0, d, segments, seg, near):
     return values, rates
 
 
-def _finger_path(x, rows, values=None, rates=None, goal=None):
-    """η(t) = η_nom(t) + (1 − t)(x_i − η_nom(0)) and η̇ for a finger's rows: η_nom holds α_f
-    and ψ at x's values and moves α_o by ``values``/``rates``, or is the constant ``goal``."""
+def _finger_path(x, rows, values=None, rates=None, goal=None, hold=None):
+    """η(t) = η_nom(t) + (1 − t)(x_i − η_nom(0)) and η̇ for a finger's rows, and η_nom(1):
+    η_nom holds α_f and ψ at ``hold``'s values (5,) and moves α_o by ``values``/``rates``, or
+    is the constant ``goal``."""
     xi = np.asarray(x[rows], float)
 
     def nominal(t):
         t = np.atleast_1d(np.asarray(t, float))
         if goal is not None:
             return np.repeat(goal[None], len(t), axis=0)
-        out = np.repeat(xi[None], len(t), axis=0)
+        out = np.repeat(np.asarray(hold, float)[None], len(t), axis=0)
         out[:, 2:4] = values(t)
         return out
 
@@ -384,6 +385,7 @@ def plan_gait(k, axis, angle, segments=None, lift_height=LIFT_HEIGHT, x0=None, p
     dirs = stations(axis, n_f, station_angle) if directions is None else np.asarray(directions, float)
     dirs = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
     x = initial_state(k, axis, station_angle) if x0 is None else np.asarray(x0, float).copy()
+    x_start = x.copy()  # α_f and ψ of the nominal path
     iq = k.STATE.index("q_w")
     q0 = x[iq:iq + 4].copy()
     views = [finger_view(k, f) for f in fingers]
@@ -413,7 +415,7 @@ def plan_gait(k, axis, angle, segments=None, lift_height=LIFT_HEIGHT, x0=None, p
         goals = []
         for view, d in zip(views, dirs):
             values, rates = _nominal(axis, angle, q0, d, segments, seg, run.x[view.rows][3])
-            eta, deta, goal = _finger_path(run.x, view.rows, values, rates)
+            eta, deta, goal = _finger_path(run.x, view.rows, values, rates, hold=x_start[view.rows])
             residual = max(residual, _finger_pass(run, k, view, eta, deta, lift_height, p))
             goals.append(goal)
             along = max(along, float(np.max(np.abs(run.x[view.rows] - goal))))

@@ -1,0 +1,95 @@
+"""The gait planner's steps on the generated four-finger kernels, one at a time (fast).
+
+References: finite differences of the nominal path; ``gen.planners.ls.nominal_coordinates``
+(DOP853 on ``phall_rhs`` along a straight path, the one-finger LS machinery) for the
+Chebyshev–Picard CFS integration; exact convex-hull margins (recomputed at every state) for the
+force-closure bounds; the closed-form chart for the nominal goal.
+"""
+
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from gen.planners import ls
+from gen.planners.closure import ClosureWatch, ForceClosureLost, grasp_margin
+from gen.planners.gait import (_finger_path, _nominal, finger_view, initial_state, path_coordinates,
+                               quat_rot)
+from gen.runtime import load_kernels
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def k():
+    return load_kernels(ROOT / "generated" / "four_fingers_sphere")
+
+
+def test_nominal_rates_are_the_derivative_of_the_nominal_values():
+    axis = np.array([-1.0, 1, 1]) / np.sqrt(3)
+    q0 = np.array([np.cos(0.2), np.sin(0.2), 0.0, 0.0])
+    d = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+    values, rates = _nominal(axis, np.radians(60), q0, d, 20, 7, 0.0)
+    t = np.linspace(0.05, 0.95, 7)
+    step = 1e-6
+    fd = (values(t + step) - values(t - step)) / (2 * step)
+    np.testing.assert_allclose(rates(t), fd, atol=1e-8)
+    # at t = 1 of segment 7 the object has turned 8/20 of 60°: the facing point is R(τ)ᵀ d
+    th = 8 / 20 * np.radians(60)
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    R = (np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * K @ K) @ quat_rot(q0)
+    b = R.T @ d
+    u, v = values(np.array([1.0]))[0]
+    assert u == pytest.approx(np.arcsin(b[2]), abs=1e-13)
+    assert np.angle(np.exp(1j * (v - np.arctan2(-b[1], b[0])))) == pytest.approx(0, abs=1e-13)
+
+
+def test_cfs_coordinates_of_a_path_match_the_ls_machinery(k):
+    """h(1) of a straight path of finger b's coordinates: Chebyshev–Picard (the planner) against
+    ls.nominal_coordinates (DOP853 on the same phall_rhs, its own fictitious inputs)."""
+    view = finger_view(k, "b")
+    x = initial_state(k, [0, 0, 1])
+    rows = view.rows
+    goal = x[rows] + np.array([0.04, -0.03, 0.05, 0.02, -0.06])
+    eta, deta, end = _finger_path(x, rows, goal=goal)
+    np.testing.assert_allclose(eta(np.array([0.0, 1.0])), [x[rows], goal], atol=1e-15)
+    h = path_coordinates(k, view, x, eta, deta)
+
+    def fields(y, p=None, check=True):
+        z = np.broadcast_to(x, np.shape(y)[:-1] + x.shape).copy()
+        z[..., rows] = y
+        return k.finger_fields_b(z, p, check=check)
+
+    five = SimpleNamespace(HALL_BASIS=view.HALL_BASIS, BASIS_INDEX=view.BASIS_INDEX, BASIS=view.BASIS,
+                           INPUTS=view.INPUTS, phall_rhs=view.phall_rhs, extended_fields=fields,
+                           STATE=tuple(k.STATE[rows]))
+    reference = ls.nominal_coordinates(five, x[rows], goal)
+    np.testing.assert_allclose(h, reference, atol=1e-12)
+    assert np.max(np.abs(h[5:])) > 1e-5  # the brackets' coordinates are not trivially zero
+
+
+def cap_state(k, polar):
+    """Every contact at ``polar`` from +z, 90° apart in azimuth (the object at the identity)."""
+    x = np.zeros(len(k.STATE))
+    x[k.STATE.index("q_w")] = 1.0
+    for i, t in enumerate(np.arange(4) * np.pi / 2 + 0.3):
+        x[5 * i + 2], x[5 * i + 3] = np.pi / 2 - polar, -t
+    return x
+
+
+def test_closure_watch_bounds_the_exact_margin_and_refuses_a_lost_grasp(k):
+    """The four contacts close in on +z, from 60° to 45° (four contacts in a cap that small
+    cannot hold the ball): at every state the watch's bound is at most the exact margin, and it
+    raises where the exact margin is <= 0."""
+    watch = ClosureWatch(k)
+    path = [cap_state(k, polar) for polar in np.radians(np.linspace(60, 45, 80))]
+    exact = [grasp_margin(k, x, "S_B") for x in path]
+    lost_at = next((i for i, m in enumerate(exact) if m <= 0), None)
+    assert lost_at is not None and lost_at > 20
+    for x, margin in zip(path[:lost_at], exact):
+        assert watch.check(x[None], "S_B") <= margin + 1e-12
+    assert watch.exact < lost_at  # some states were bounded without a hull
+    with pytest.raises(ForceClosureLost):
+        for x in path[lost_at:]:
+            watch.check(x[None], "S_B")
