@@ -207,3 +207,60 @@ def test_extended_bracket_columns_match_finite_differences(k):
         cols = [labels.index(f"omega_x_{finger}"), labels.index(f"omega_y_{finger}")]
         expected = finite_difference_bracket(lambda y: k.vector_fields_S_B(y)[:, cols], x)
         np.testing.assert_allclose(B[:, 22 + i], expected, atol=1e-8)
+
+
+# -- (d) eqs. (4) and (7) with two fingers lifted at once ----------------------------------------
+
+@pytest.fixture(scope="module")
+def gs2(tmp_path_factory):
+    """The example with ``min_contacts: 2``: strata with two soft fingers lifted (S_c_d, ...)."""
+    text = EXAMPLE.read_text().replace("min_contacts: 3", "min_contacts: 2")
+    path = tmp_path_factory.mktemp("two_lifted") / "four_fingers_two_lifted.yaml"
+    path.write_text(text.replace("name: four_fingers_sphere", "name: four_fingers_two_lifted"))
+    return build_grasp_system(load_spec(path))
+
+
+def sympy_field(gs, stratum, weights):
+    """Σ weights[label] · column of ``stratum`` as a numpy function of x, lambdified from the
+    sympy system (not the generated kernels)."""
+    import sympy
+
+    s = gs.stratum(stratum)
+    column = sympy.zeros(gs.n, 1)
+    for label, w in weights.items():
+        column += w * s.column(label)
+    params = {sym: sympy.Float(v) for sym, v in gs.params.items()}
+    f = sympy.lambdify([gs.states], list(gs.contacts.concrete(column).subs(params)), "numpy")
+    return lambda x: np.array(f(x), dtype=float)
+
+
+def test_overlapping_lifts_of_two_fingers_end_where_the_moves_alone_do(gs2):
+    """Lift a, move on S_b_c_d, lift b, move on S_c_d (a and b both lifted), lower a, move on
+    S_a_c_d, lower b — eq. (4) with the two lifts overlapping — ends where the three moves alone
+    (eq. (7)) end, because each lift commutes with every field of the strata it lifts to; a
+    finger that slides as it lifts breaks it."""
+    names = [s.name for s in gs2.strata]
+    assert "S_c_d" in names and gs2.stratum("S_c_d").stratum.lifted == ("a", "b")
+    ia, ib = gs2.states.index(gs2.gap("a")), gs2.states.index(gs2.gap("b"))
+    lift_a = lambda x: np.eye(gs2.n)[ia]  # noqa: E731
+    lift_b = lambda x: np.eye(gs2.n)[ib]  # noqa: E731
+    g1 = sympy_field(gs2, "S_b_c_d", {"v_x_a": 1.0, "omega_z_a": -0.4, "omega_po_z": 0.2, "omega_x_b": 0.5})
+    g2 = sympy_field(gs2, "S_c_d", {"v_y_a": 0.7, "v_x_b": -0.6, "omega_x_b": 0.3, "omega_y_c": 0.4,
+                                     "omega_po_x": -0.3})
+    g3 = sympy_field(gs2, "S_a_c_d", {"v_y_b": 0.8, "omega_y_a": 0.4, "omega_x_d": -0.3})
+    x0 = np.zeros(gs2.n)
+    for i, f in enumerate("abcd"):
+        x0[5 * i:5 * i + 5] = X0_CONTACT[f]
+    x0[[s.name for s in gs2.states].index("q_w")] = 1.0
+
+    def sequence(up_a):
+        return [(up_a, 0.3), (g1, 0.4), (lift_b, 0.2), (g2, 0.5), (up_a, -0.3), (g3, 0.45), (lift_b, -0.2)]
+
+    end4, points = flow_sequence(sequence(lift_a), x0, states=True)
+    end7 = flow_sequence([(g1, 0.4), (g2, 0.5), (g3, 0.45)], x0)
+    assert np.linalg.norm(end4 - end7) < 1e-10 and np.linalg.norm(end7 - x0) > 0.3
+    assert points[3][ia] == pytest.approx(0.3, abs=1e-12) and points[3][ib] == pytest.approx(0.2, abs=1e-12)
+    assert abs(end4[ia]) < 1e-12 and abs(end4[ib]) < 1e-12
+    slide_a = sympy_field(gs2, "S_b_c_d", {"v_x_a": 1.0})
+    peel_a = lambda x: lift_a(x) + slide_a(x)  # noqa: E731
+    assert np.linalg.norm(flow_sequence(sequence(peel_a), x0) - end7) > 1e-3
