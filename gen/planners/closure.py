@@ -134,8 +134,9 @@ class ClosureWatch:
     whose wrenches are within δ of the reference's has margin >= reference − δ, and only when
     that bound falls below ``keep`` × the reference is the exact margin computed there (it
     becomes the new reference). States whose in-contact coordinates equal the reference's (the
-    contacts did not move: lifts, slides, the object's own motion) have its margin. :meth:`check` returns the worst lower bound over its states
-    and raises :class:`ForceClosureLost` at an exact margin <= 0.
+    contacts did not move: lifts, slides, the object's own motion) have its margin.
+    :meth:`check` returns the worst lower bound over its states and raises
+    :class:`ForceClosureLost` at an exact margin <= 0.
     """
 
     def __init__(self, k, p=None, edges=8, keep=0.5):

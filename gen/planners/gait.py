@@ -167,9 +167,8 @@ def finger_view(k, finger):
     rows, cols = slice(5 * i, 5 * i + 5), [list(k.EXTENDED_FIELDS).index(label) for label in info["basis"]]
     view = SimpleNamespace(HALL_BASIS=tuple(info["hall_basis"]), BASIS_INDEX=tuple(info["basis_index"]),
                            BASIS=tuple(info["basis"]), INPUTS=tuple(info["generators"]),
-                           phall_rhs=getattr(k, info["phall_rhs"]), extended_fields=getattr(k, f"finger_fields_{finger}"),
-                           rows=rows, cols=cols,
-                           finger=finger)
+                           phall_rhs=getattr(k, info["phall_rhs"]),
+                           extended_fields=getattr(k, f"finger_fields_{finger}"), rows=rows, cols=cols, finger=finger)
     _VIEWS[key] = (k, view)
     return view
 
@@ -441,7 +440,7 @@ def plan_gait(k, axis, angle, segments=None, lift_height=LIFT_HEIGHT, x0=None, p
     plan.contact_error_along = along
     plan.correction_passes = passes
     plan.realisation_residual = residual
-    plan.clearance = run.clearance
+    plan.clearance = run.clearance if np.isfinite(run.clearance) else None  # None: no finger slid
     if check:
         run.margins.append(grasp_margin(k, x, "S_B", p))
         plan.closure_hulls, plan.closure_samples = watch.exact + 1, watch.samples + 1
@@ -465,7 +464,11 @@ def plan_json(plan: GaitPlan, k) -> dict:
         "target_quaternion": [float(v) for v in plan.target_q],
         "orientation_error_rad": plan.orientation_error,
         "contact_error": plan.contact_error,
+        "contact_error_along": plan.contact_error_along,
+        "correction_passes": plan.correction_passes,
+        "clearance": plan.clearance,
         "worst_force_closure_margin": plan.worst_margin,
+        "force_closure_samples": plan.closure_samples,
         "min_contacts": plan.min_contacts,
         "steps": [{"stratum": s.stratum, "kind": s.kind, "finger": s.finger, "duration": s.duration,
                    "inputs": s.inputs} for s in plan.steps],
