@@ -167,9 +167,8 @@ def finger_view(k, finger):
     rows, cols = slice(5 * i, 5 * i + 5), [list(k.EXTENDED_FIELDS).index(label) for label in info["basis"]]
     view = SimpleNamespace(HALL_BASIS=tuple(info["hall_basis"]), BASIS_INDEX=tuple(info["basis_index"]),
                            BASIS=tuple(info["basis"]), INPUTS=tuple(info["generators"]),
-                           phall_rhs=getattr(k, info["phall_rhs"]), extended_fields=getattr(k, f"finger_fields_{finger}"),
-                           rows=rows, cols=cols,
-                           finger=finger)
+                           phall_rhs=getattr(k, info["phall_rhs"]),
+                           extended_fields=getattr(k, f"finger_fields_{finger}"), rows=rows, cols=cols, finger=finger)
     _VIEWS[key] = (k, view)
     return view
 
@@ -243,16 +242,17 @@ def _nominal(axis, angle, q0, d, segments, seg, near):
     return values, rates
 
 
-def _finger_path(x, rows, values=None, rates=None, goal=None):
-    """η(t) = η_nom(t) + (1 − t)(x_i − η_nom(0)) and η̇ for a finger's rows: η_nom holds α_f
-    and ψ at x's values and moves α_o by ``values``/``rates``, or is the constant ``goal``."""
+def _finger_path(x, rows, values=None, rates=None, goal=None, hold=None):
+    """η(t) = η_nom(t) + (1 − t)(x_i − η_nom(0)) and η̇ for a finger's rows, and η_nom(1):
+    η_nom holds α_f and ψ at ``hold``'s values (5,) and moves α_o by ``values``/``rates``, or
+    is the constant ``goal``."""
     xi = np.asarray(x[rows], float)
 
     def nominal(t):
         t = np.atleast_1d(np.asarray(t, float))
         if goal is not None:
             return np.repeat(goal[None], len(t), axis=0)
-        out = np.repeat(xi[None], len(t), axis=0)
+        out = np.repeat(np.asarray(hold, float)[None], len(t), axis=0)
         out[:, 2:4] = values(t)
         return out
 
@@ -384,6 +384,7 @@ def plan_gait(k, axis, angle, segments=None, lift_height=LIFT_HEIGHT, x0=None, p
     dirs = stations(axis, n_f, station_angle) if directions is None else np.asarray(directions, float)
     dirs = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
     x = initial_state(k, axis, station_angle) if x0 is None else np.asarray(x0, float).copy()
+    x_start = x.copy()  # α_f and ψ of the nominal path
     iq = k.STATE.index("q_w")
     q0 = x[iq:iq + 4].copy()
     views = [finger_view(k, f) for f in fingers]
@@ -413,7 +414,7 @@ def plan_gait(k, axis, angle, segments=None, lift_height=LIFT_HEIGHT, x0=None, p
         goals = []
         for view, d in zip(views, dirs):
             values, rates = _nominal(axis, angle, q0, d, segments, seg, run.x[view.rows][3])
-            eta, deta, goal = _finger_path(run.x, view.rows, values, rates)
+            eta, deta, goal = _finger_path(run.x, view.rows, values, rates, hold=x_start[view.rows])
             residual = max(residual, _finger_pass(run, k, view, eta, deta, lift_height, p))
             goals.append(goal)
             along = max(along, float(np.max(np.abs(run.x[view.rows] - goal))))
@@ -439,7 +440,7 @@ def plan_gait(k, axis, angle, segments=None, lift_height=LIFT_HEIGHT, x0=None, p
     plan.contact_error_along = along
     plan.correction_passes = passes
     plan.realisation_residual = residual
-    plan.clearance = run.clearance
+    plan.clearance = run.clearance if np.isfinite(run.clearance) else None  # None: no finger slid
     if check:
         run.margins.append(grasp_margin(k, x, "S_B", p))
         plan.closure_hulls, plan.closure_samples = watch.exact + 1, watch.samples + 1
@@ -463,7 +464,11 @@ def plan_json(plan: GaitPlan, k) -> dict:
         "target_quaternion": [float(v) for v in plan.target_q],
         "orientation_error_rad": plan.orientation_error,
         "contact_error": plan.contact_error,
+        "contact_error_along": plan.contact_error_along,
+        "correction_passes": plan.correction_passes,
+        "clearance": plan.clearance,
         "worst_force_closure_margin": plan.worst_margin,
+        "force_closure_samples": plan.closure_samples,
         "min_contacts": plan.min_contacts,
         "steps": [{"stratum": s.stratum, "kind": s.kind, "finger": s.finger, "duration": s.duration,
                    "inputs": s.inputs} for s in plan.steps],
