@@ -150,8 +150,11 @@ def local_cluster(n_workers: int):
     _quiet_logs()
     from distributed import LocalCluster
 
+    # no dashboard; the scheduler's small HTTP server (health, metrics) still starts, so put
+    # it on a free local port rather than 8787, which another cluster may hold
     with _worker_environ(), LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                         dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+                                         dashboard_address=None, silence_logs=logging.ERROR,
+                                         scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}) as cluster:
         yield cluster
 
 
