@@ -130,9 +130,9 @@ class Sweep:
 @contextlib.contextmanager
 def _worker_environ():
     """The environment of the LocalCluster's worker processes: dask's defaults (one BLAS/OpenMP
-    thread) without its ``MALLOC_TRIM_THRESHOLD_`` — that setting pins glibc's mmap threshold,
-    (mallopt(3): setting it disables the dynamic mmap threshold), so large numpy temporaries
-    of a kernel call are mapped afresh each time (measured: 1.3–1.6× the CPU time of the same
+    thread) without its ``MALLOC_TRIM_THRESHOLD_``, which pins glibc's mmap threshold
+    (mallopt(3): setting it disables the dynamic mmap threshold), so large numpy temporaries are
+    presumably mapped afresh at every kernel call (measured: 1.3–1.7× the CPU time of the same
     chunk in a plain process). Nannies copy this environment into this process's
     ``os.environ`` before spawning, so it must be right for the first cluster already."""
     import dask
