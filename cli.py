@@ -768,8 +768,11 @@ def build_parser() -> argparse.ArgumentParser:
                         formatter_class=argparse.RawDescriptionHelpFormatter,
                         description="Plan SPEC's dynamic regrasp (a 'regrasp:' spec) with SKIP over the spec's "
                                     "box Σ and cost: N uniform samples, adaptive feasibility checks, then "
-                                    "projected gradient descent. The kernels are (re)generated first when "
-                                    "missing or stale. Exit 1 when no sample is feasible.",
+                                    "projected gradient descent. The samples are drawn and checked in chunks "
+                                    "on a local dask cluster (--workers), an existing one (--scheduler, "
+                                    "$NHGEN_SCHEDULER) or in this process (--serial, or a single chunk); "
+                                    "the plan is the same in every case. The kernels are (re)generated first "
+                                    "when missing or stale. Exit 1 when no sample is feasible.",
                         epilog="examples:\n"
                                "  nhgen regrasp examples/planar3r_regrasp.yaml --seed 0 --plot toss.png\n"
                                "  nhgen regrasp examples/planar3r_regrasp.yaml --seed 1 --out toss.json\n"
