@@ -130,9 +130,9 @@ class Sweep:
 @contextlib.contextmanager
 def _worker_environ():
     """The environment of the LocalCluster's worker processes: dask's defaults (one BLAS/OpenMP
-    thread) without its ``MALLOC_TRIM_THRESHOLD_`` — that setting pins glibc's mmap threshold,
-    (mallopt(3): setting it disables the dynamic mmap threshold), so large numpy temporaries
-    of a kernel call are mapped afresh each time (measured: 1.3–1.6× the CPU time of the same
+    thread) without its ``MALLOC_TRIM_THRESHOLD_``, which pins glibc's mmap threshold
+    (mallopt(3): setting it disables the dynamic mmap threshold), so large numpy temporaries are
+    presumably mapped afresh at every kernel call (measured: 1.3–1.7× the CPU time of the same
     chunk in a plain process). Nannies copy this environment into this process's
     ``os.environ`` before spawning, so it must be right for the first cluster already."""
     import dask
@@ -150,8 +150,11 @@ def local_cluster(n_workers: int):
     _quiet_logs()
     from distributed import LocalCluster
 
+    # no dashboard; the scheduler's small HTTP server (health, metrics) still starts, so put
+    # it on a free local port rather than 8787, which another cluster may hold
     with _worker_environ(), LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                         dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+                                         dashboard_address=None, silence_logs=logging.ERROR,
+                                         scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}) as cluster:
         yield cluster
 
 
