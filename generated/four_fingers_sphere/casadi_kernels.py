@@ -7,10 +7,19 @@ A ball of radius r_o held by four spherical fingertips of radius 1.375 in (Goodw
 Each kernel is a ``casadi.Function`` with named inputs (``x`` in STATE order, ``u`` in
 INPUTS order, ``p`` in PARAMS order) and one named output. Call ``default_params()`` for the
 parameter vector of the defaults; use ``f.map(N)`` for batches and ``compile_c`` to build the
-kernels as C through CasADi's code generator. Input convention: finger_relative_to_object.
+kernels as C through CasADi's code generator. ``evaluator(name)`` evaluates a kernel (or its
+compiled external) on numpy arrays through ``Function.buffer()``, without DM conversions or
+copies. Input convention: finger_relative_to_object.
 """
 
+import math
+import os
+import tempfile
+import threading
+from collections import OrderedDict
+
 import casadi as ca
+import numpy as np
 
 STATE = ('u_a', 'v_a', 'u_o_a', 'v_o_a', 'psi_a', 'u_b', 'v_b', 'u_o_b', 'v_o_b', 'psi_b', 'u_c', 'v_c', 'u_o_c', 'v_o_c', 'psi_c', 'u_d', 'v_d', 'u_o_d', 'v_o_d', 'psi_d', 'h_a', 'h_b', 'h_c', 'h_d', 'q_w', 'q_x', 'q_y', 'q_z', 'p_x', 'p_y', 'p_z')
 INPUTS = ('v_po_x', 'v_po_y', 'v_po_z', 'omega_po_x', 'omega_po_y', 'omega_po_z', 'omega_x_a', 'omega_y_a', 'omega_x_b', 'omega_y_b', 'omega_x_c', 'omega_y_c', 'omega_x_d', 'omega_y_d')
@@ -38,6 +47,64 @@ DOMAIN_CONDITIONS = (
     'contact d: curvature sum K_f + K̃_o is singular',
 )
 KERNELS = ('vector_fields', 'rhs', 'domain_margins', 'position_finger_a', 'frame_finger_a', 'metric_form_finger_a', 'curvature_form_finger_a', 'torsion_form_finger_a', 'position_object_at_a', 'frame_object_at_a', 'metric_form_object_at_a', 'curvature_form_object_at_a', 'torsion_form_object_at_a', 'position_finger_b', 'frame_finger_b', 'metric_form_finger_b', 'curvature_form_finger_b', 'torsion_form_finger_b', 'position_object_at_b', 'frame_object_at_b', 'metric_form_object_at_b', 'curvature_form_object_at_b', 'torsion_form_object_at_b', 'position_finger_c', 'frame_finger_c', 'metric_form_finger_c', 'curvature_form_finger_c', 'torsion_form_finger_c', 'position_object_at_c', 'frame_object_at_c', 'metric_form_object_at_c', 'curvature_form_object_at_c', 'torsion_form_object_at_c', 'position_finger_d', 'frame_finger_d', 'metric_form_finger_d', 'curvature_form_finger_d', 'torsion_form_finger_d', 'position_object_at_d', 'frame_object_at_d', 'metric_form_object_at_d', 'curvature_form_object_at_d', 'torsion_form_object_at_d', 'vector_fields_S_B', 'vector_fields_S_a_b_c', 'vector_fields_S_a_b_d', 'vector_fields_S_a_c_d', 'vector_fields_S_b_c_d', 'lift_fields', 'extended_fields', 'phall_rhs_m4', 'finger_fields_a', 'finger_fields_b', 'finger_fields_c', 'finger_fields_d')
+# kernel: (output shape as the numpy backend returns it per point, index of the parameter argument or None)
+LAYOUT = {
+    "vector_fields": ((31, 14), 1),
+    "rhs": ((31,), 2),
+    "domain_margins": ((20,), 1),
+    "position_finger_a": ((3,), 1),
+    "frame_finger_a": ((3, 3), 1),
+    "metric_form_finger_a": ((2, 2), 1),
+    "curvature_form_finger_a": ((2, 2), 1),
+    "torsion_form_finger_a": ((1, 2), 1),
+    "position_object_at_a": ((3,), 1),
+    "frame_object_at_a": ((3, 3), 1),
+    "metric_form_object_at_a": ((2, 2), 1),
+    "curvature_form_object_at_a": ((2, 2), 1),
+    "torsion_form_object_at_a": ((1, 2), 1),
+    "position_finger_b": ((3,), 1),
+    "frame_finger_b": ((3, 3), 1),
+    "metric_form_finger_b": ((2, 2), 1),
+    "curvature_form_finger_b": ((2, 2), 1),
+    "torsion_form_finger_b": ((1, 2), 1),
+    "position_object_at_b": ((3,), 1),
+    "frame_object_at_b": ((3, 3), 1),
+    "metric_form_object_at_b": ((2, 2), 1),
+    "curvature_form_object_at_b": ((2, 2), 1),
+    "torsion_form_object_at_b": ((1, 2), 1),
+    "position_finger_c": ((3,), 1),
+    "frame_finger_c": ((3, 3), 1),
+    "metric_form_finger_c": ((2, 2), 1),
+    "curvature_form_finger_c": ((2, 2), 1),
+    "torsion_form_finger_c": ((1, 2), 1),
+    "position_object_at_c": ((3,), 1),
+    "frame_object_at_c": ((3, 3), 1),
+    "metric_form_object_at_c": ((2, 2), 1),
+    "curvature_form_object_at_c": ((2, 2), 1),
+    "torsion_form_object_at_c": ((1, 2), 1),
+    "position_finger_d": ((3,), 1),
+    "frame_finger_d": ((3, 3), 1),
+    "metric_form_finger_d": ((2, 2), 1),
+    "curvature_form_finger_d": ((2, 2), 1),
+    "torsion_form_finger_d": ((1, 2), 1),
+    "position_object_at_d": ((3,), 1),
+    "frame_object_at_d": ((3, 3), 1),
+    "metric_form_object_at_d": ((2, 2), 1),
+    "curvature_form_object_at_d": ((2, 2), 1),
+    "torsion_form_object_at_d": ((1, 2), 1),
+    "vector_fields_S_B": ((31, 14), 1),
+    "vector_fields_S_a_b_c": ((31, 18), 1),
+    "vector_fields_S_a_b_d": ((31, 18), 1),
+    "vector_fields_S_a_c_d": ((31, 18), 1),
+    "vector_fields_S_b_c_d": ((31, 18), 1),
+    "lift_fields": ((31, 4), 1),
+    "extended_fields": ((31, 26), 1),
+    "phall_rhs_m4": ((10,), None),
+    "finger_fields_a": ((5, 5), 1),
+    "finger_fields_b": ((5, 5), 1),
+    "finger_fields_c": ((5, 5), 1),
+    "finger_fields_d": ((5, 5), 1),
+}
 FINGERS = ['a', 'b', 'c', 'd']
 STRATA = {'S_B': {'contacts': ['a', 'b', 'c', 'd'], 'lifted': [], 'inputs': ['v_po_x', 'v_po_y', 'v_po_z', 'omega_po_x', 'omega_po_y', 'omega_po_z', 'omega_x_a', 'omega_y_a', 'omega_x_b', 'omega_y_b', 'omega_x_c', 'omega_y_c', 'omega_x_d', 'omega_y_d']}, 'S_a_b_c': {'contacts': ['a', 'b', 'c'], 'lifted': ['d'], 'inputs': ['v_po_x', 'v_po_y', 'v_po_z', 'omega_po_x', 'omega_po_y', 'omega_po_z', 'omega_x_a', 'omega_y_a', 'omega_x_b', 'omega_y_b', 'omega_x_c', 'omega_y_c', 'v_x_d', 'v_y_d', 'omega_x_d', 'omega_y_d', 'omega_z_d', 'v_z_d']}, 'S_a_b_d': {'contacts': ['a', 'b', 'd'], 'lifted': ['c'], 'inputs': ['v_po_x', 'v_po_y', 'v_po_z', 'omega_po_x', 'omega_po_y', 'omega_po_z', 'omega_x_a', 'omega_y_a', 'omega_x_b', 'omega_y_b', 'v_x_c', 'v_y_c', 'omega_x_c', 'omega_y_c', 'omega_z_c', 'v_z_c', 'omega_x_d', 'omega_y_d']}, 'S_a_c_d': {'contacts': ['a', 'c', 'd'], 'lifted': ['b'], 'inputs': ['v_po_x', 'v_po_y', 'v_po_z', 'omega_po_x', 'omega_po_y', 'omega_po_z', 'omega_x_a', 'omega_y_a', 'v_x_b', 'v_y_b', 'omega_x_b', 'omega_y_b', 'omega_z_b', 'v_z_b', 'omega_x_c', 'omega_y_c', 'omega_x_d', 'omega_y_d']}, 'S_b_c_d': {'contacts': ['b', 'c', 'd'], 'lifted': ['a'], 'inputs': ['v_po_x', 'v_po_y', 'v_po_z', 'omega_po_x', 'omega_po_y', 'omega_po_z', 'v_x_a', 'v_y_a', 'omega_x_a', 'omega_y_a', 'omega_z_a', 'v_z_a', 'omega_x_b', 'omega_y_b', 'omega_x_c', 'omega_y_c', 'omega_x_d', 'omega_y_d']}}
 MIN_CONTACTS = 3
@@ -5892,25 +5959,155 @@ def _build_finger_fields_d():
 finger_fields_d = _build_finger_fields_d()
 
 
-def compile_c(directory, names=KERNELS, flags=("-O3",)):
+
+
+def compile_c(directory, names=KERNELS, flags=("-O3",), compiler=None):
     """Generate C for the kernels ``names`` with CasADi's code generator, compile it with the
-    system C compiler and return {name: casadi.external Function}.
+    system C compiler (``compiler``, default $CC or ``cc``) and return {name: casadi.external
+    Function}.
 
-    ``directory`` receives ``four_fingers_sphere_kernels.c`` and the shared library.
+    ``directory`` receives ``four_fingers_sphere_kernels.c`` and the shared library (a uniquely
+    named ``tmp_casadi_compiler_shell*.so``). The process's working directory is never changed
+    and every path is absolute, so concurrent calls (threads, processes, the same directory)
+    are safe: each one writes its C into a private folder, compiles it from there and moves it
+    into place atomically.
     """
-    import os
-
+    directory = os.path.abspath(os.fspath(directory))
     os.makedirs(directory, exist_ok=True)
     cname = "four_fingers_sphere_kernels.c"
     generator = ca.CodeGenerator(cname)
     for name in names:
         generator.add(globals()[name])
-    cwd = os.getcwd()
+    work = tempfile.mkdtemp(prefix=".compile_c-", dir=directory)
     try:
-        os.chdir(directory)
-        generator.generate()
-        importer = ca.Importer(cname, "shell", {"extra_suffixes": [".so"], "compiler": "cc",
-                                               "compiler_flags": list(flags)})
+        source = generator.generate(work + os.sep)
+        importer = ca.Importer(source, "shell", {
+            "directory": directory + os.sep, "extra_suffixes": [".so"],
+            "compiler": compiler or os.environ.get("CC") or "cc", "compiler_flags": list(flags)})
+        os.replace(source, os.path.join(directory, cname))
     finally:
-        os.chdir(cwd)
+        for leftover in os.listdir(work):
+            os.unlink(os.path.join(work, leftover))
+        os.rmdir(work)
     return {name: ca.external(name, importer) for name in names}
+
+
+class BufferEvaluator:
+    """One kernel evaluated on numpy arrays through ``casadi.Function.buffer()``.
+
+    ``f(*args)`` takes the kernel's arguments in its input order (``f.names``) with the numpy
+    backend's conventions: each argument's last axis is its size, leading axes are the batch;
+    the parameter argument may be left out or None (PARAMS' defaults). It returns float64
+    values of shape ``batch + LAYOUT[name][0]``, equal to the numpy kernel's (without its
+    domain check: call ``domain_margins`` or the numpy module's domain check for that).
+
+    CasADi reads the arguments' memory and writes the result's directly (memoryviews, no DM
+    conversion): no copies when the arguments are C-contiguous float64 arrays, a copy of an
+    argument otherwise. Arguments given as one point (ndim 1) are passed once to every point of
+    the batch (``map``'s ``reduce_in``, no repetition); batched arguments must share one batch
+    shape, or are broadcast to it (a copy). A batch of N points runs ``function.map(N,
+    "serial")``; the mapped Functions (the last 8 batch sizes) and their buffers (one per
+    thread) are cached, so a repeated call costs a few microseconds plus the evaluation.
+
+    CasADi's result is column-major: a matrix-valued kernel's batch result is a transposed view
+    (``result.swapaxes(-1, -2)`` is C-contiguous); vector-valued results are C-contiguous.
+
+    ``function`` is a kernel of this module or a Function with the same name and signature,
+    such as the ``compile_c`` external of one (which runs compiled C through the same path).
+    """
+
+    CACHE = 8
+
+    def __init__(self, function):
+        if isinstance(function, str):
+            function = globals()[function]
+        self.function = function
+        self.name = function.name()
+        if self.name not in LAYOUT:
+            raise ValueError(f"{self.name!r} is not a kernel of this module; known: {', '.join(KERNELS)}")
+        self.shape, self.parameter = LAYOUT[self.name]
+        self._point = self.shape[::-1]  # one point's result in CasADi's column-major memory order
+        self.names = tuple(function.name_in())
+        self.sizes = tuple(function.nnz_in(i) for i in range(function.n_in()))
+        self._maps = OrderedDict()      # (count, shared arguments) -> mapped Function
+        self._lock = threading.Lock()
+        self._local = threading.local()  # per thread: key -> (buffer, evaluate)
+        if self.parameter is not None:
+            self._defaults = np.array(list(PARAMS.values()), dtype=float)
+
+    def _arguments(self, args):
+        if len(args) == len(self.names) - 1 and self.parameter == len(self.names) - 1:
+            args = tuple(args) + (None,)
+        if len(args) != len(self.names):
+            raise TypeError(f"{self.name}() takes the arguments {', '.join(self.names)} "
+                            f"({len(self.names)}), got {len(args)}")
+        arrays = []
+        for i, (name, size, a) in enumerate(zip(self.names, self.sizes, args)):
+            if a is None and i == self.parameter:
+                a = self._defaults
+            a = np.ascontiguousarray(a, dtype=float)  # no copy for C-contiguous float64
+            if a.ndim == 0 or a.shape[-1] != size:
+                raise ValueError(f"{self.name}: argument {name} must have last axis {size}, "
+                                 f"got shape {a.shape}")
+            arrays.append(a)
+        return arrays
+
+    def _buffer(self, key, make):
+        """The calling thread's (buffer, evaluate) of the Function ``make()`` for ``key``."""
+        cache = getattr(self._local, "buffers", None)
+        if cache is None:
+            cache = self._local.buffers = OrderedDict()
+        if key in cache:
+            cache.move_to_end(key)
+            return cache[key]
+        entry = cache[key] = make().buffer()
+        if len(cache) > self.CACHE:
+            cache.popitem(last=False)
+        return entry
+
+    def _mapped(self, count, shared):
+        with self._lock:
+            key = (count, shared)
+            if key not in self._maps:
+                self._maps[key] = self.function.map(f"{self.name}_map{count}", "serial", count,
+                                                    list(shared), [])
+                if len(self._maps) > self.CACHE:
+                    self._maps.popitem(last=False)
+            else:
+                self._maps.move_to_end(key)
+            return self._maps[key]
+
+    def __call__(self, *args):
+        arrays = self._arguments(args)
+        batched = [i for i, a in enumerate(arrays) if a.ndim > 1]
+        if not batched:  # one point: the Function itself
+            memory = np.empty(self._point)
+            if memory.size:
+                buf, evaluate = self._buffer(None, lambda: self.function)
+                self._evaluate(buf, evaluate, arrays, memory)
+            return memory.T
+        batch = np.broadcast_shapes(*(arrays[i].shape[:-1] for i in batched))
+        for i in batched:
+            if arrays[i].shape[:-1] != batch:
+                arrays[i] = np.ascontiguousarray(np.broadcast_to(arrays[i], batch + arrays[i].shape[-1:]))
+        count = math.prod(batch)
+        memory = np.empty(batch + self._point)
+        if count and memory.size:
+            shared = tuple(i for i in range(len(arrays)) if i not in batched)
+            buf, evaluate = self._buffer((count, shared), lambda: self._mapped(count, shared))
+            self._evaluate(buf, evaluate, arrays, memory)
+        return memory.swapaxes(-1, -2) if len(self.shape) == 2 else memory
+
+    @staticmethod
+    def _evaluate(buf, evaluate, arrays, memory):
+        for i, a in enumerate(arrays):
+            buf.set_arg(i, memoryview(a.reshape(-1)))
+        buf.set_res(0, memoryview(memory.reshape(-1)))
+        evaluate()
+
+
+def evaluator(kernel):
+    """``BufferEvaluator(kernel)``: ``kernel`` is a name in KERNELS or a Function of the same
+    name and signature (e.g. from ``compile_c``). ``evaluator("vector_fields")(...)`` takes what the numpy
+    kernel of that name takes and returns the same values."""
+    return BufferEvaluator(kernel)
