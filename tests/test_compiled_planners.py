@@ -75,6 +75,8 @@ def _close(got, want, what, per_point=False, noise=0.0):
     ``noise``: the numpy kernel's own change under a 1-ulp change of its arguments, allowed on top."""
     got, want = np.asarray(got), np.asarray(want)
     assert got.shape == want.shape, (what, got.shape, want.shape)
+    if not want.size:  # chained_form's domain_margins: no conditions
+        return
     scale = np.abs(want)
     if per_point == "batch":  # the leading axis counts points
         scale = np.broadcast_to(scale.reshape(len(scale), -1).max(axis=1).reshape((-1,) + (1,) * (want.ndim - 1)),
