@@ -15,10 +15,15 @@ For sphere_on_sphere ``vector_fields`` and ``extended_fields`` and harmonic_on_p
   same buffer and its time scaled by N / points (at 10^4 points its numpy temporaries stay
   in cache: the scaling favours the baseline);
 * ``c_1thread`` / ``c_2threads``: the C backend (``--backend c``);
+* ``c_source_1thread`` (extended_fields only, a what-if): the C kernel it selects columns of
+  (``hall_fields``), without the column selection's copy of the result;
 * ``casadi_map_c``: CasADi's C of ``f.map(N, "serial")`` (parameters passed once), compiled
   with ``cc -O3 -march=native`` and called through ``Function.buffer()`` (no copies);
   ``casadi_compile_c``: the CasADi module's documented path, ``evaluator(compile_c(...))``;
-* ``copy_floor``: ``np.copyto`` of as many bytes as x plus the output (memory traffic).
+* ``copy_floor``: ``np.copyto`` of as many bytes as x plus the output into a preallocated
+  array (memory traffic); ``copy_floor_fresh``: the same into a freshly allocated array, as
+  every kernel call allocates its result (first-touch page faults; on this VM they cost more
+  than the copy at 10^6 points).
 
 Every method is checked against the numpy kernel before it is timed (relative 1e-12).
 Medians of ``--repeat`` calls after a warm-up; ratios are within one run. Generation
@@ -141,6 +146,33 @@ def casadi_map_c(function, parameter, n, build, tag):
     return call
 
 
+def single_point(nk, ck, cas, repeat=20000):
+    """µs per single-point vector_fields call: numpy, C, CasADi through DM, evaluator(), and
+    the bare buffer() evaluation (arguments already set)."""
+    x = np.array([0.1, 0.2, 0.3, 0.4, 0.5])
+    p = np.array(list(nk.PARAMS.values()), dtype=float)
+    ev = cas.evaluator("vector_fields")
+    buf, evaluate = cas.vector_fields.buffer()
+    out = np.empty(10)
+    buf.set_arg(0, memoryview(x))
+    buf.set_arg(1, memoryview(p))
+    buf.set_res(0, memoryview(out))
+    calls = {"numpy": lambda: nk.vector_fields(x), "c": lambda: ck.vector_fields(x),
+             "casadi_dm": lambda: cas.vector_fields(x, p), "casadi_evaluator": lambda: ev(x),
+             "casadi_buffer_evaluate": evaluate}
+    result = {}
+    for name, fn in calls.items():
+        fn()
+        best = float("inf")
+        for _ in range(3):
+            t0 = time.perf_counter()
+            for _ in range(repeat):
+                fn()
+            best = min(best, (time.perf_counter() - t0) / repeat)
+        result[name] = best * 1e6
+    return result
+
+
 def machine():
     def run(cmd):
         try:
@@ -153,8 +185,9 @@ def machine():
             "top_start": "\n".join(run(["top", "-b", "-n", "1", "-w", "120"]).splitlines()[:15])}
 
 
-METHODS = ("numpy", "lambdify", "lambdify_cse", "textbook", "c_1thread", "c_2threads", "casadi_map_c",
-           "casadi_compile_c", "copy_floor")
+METHODS = ("numpy", "lambdify", "lambdify_cse", "textbook", "c_1thread", "c_2threads", "c_source_1thread",
+           "casadi_map_c",
+           "casadi_compile_c", "copy_floor", "copy_floor_fresh")
 
 
 def _ms(seconds):
@@ -168,7 +201,7 @@ def _ratio(a, b, fmt):
 def table(rows):
     """Markdown: times in ms, then the ratios the targets are stated in."""
     head = ("| example / kernel | N | " + " | ".join(METHODS) + " | C1 ÷ lambdify | ÷ cse | ÷ textbook "
-            "| ÷ numpy | C1 / floor | 2 thr ÷ 1 | casadi_map_c ÷ C1 | load |")
+            "| ÷ numpy | C1 / floor | C1 / fresh floor | 2 thr ÷ 1 | casadi_map_c ÷ C1 | load |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
         t = r["seconds"]
@@ -176,7 +209,8 @@ def table(rows):
         lines.append(f"| {r['example']} {r['kernel']} | {r['N']:.0e} | " + " | ".join(cells)
                      + f" | {t['lambdify'] / t['c_1thread']:.1f}× | {t['lambdify_cse'] / t['c_1thread']:.1f}×"
                      f" | {_ratio(t['textbook'], t['c_1thread'], '.0f')} | {t['numpy'] / t['c_1thread']:.1f}×"
-                     f" | {t['c_1thread'] / t['copy_floor']:.2f} | {t['c_1thread'] / t['c_2threads']:.2f}×"
+                     f" | {t['c_1thread'] / t['copy_floor']:.2f} | {t['c_1thread'] / t['copy_floor_fresh']:.2f}"
+                     f" | {t['c_1thread'] / t['c_2threads']:.2f}×"
                      f" | {t['casadi_map_c'] / t['c_1thread']:.1f} | {r['load'][0]:.1f}–{r['load'][1]:.1f} |")
     return "\n".join(lines)
 
@@ -236,16 +270,21 @@ def main():
                 "textbook": (lambda: textbook_fn(x_tb)) if textbook_fn else None,
                 "c_1thread": lambda: getattr(ck, kname)(x, check=False, threads=1),
                 "c_2threads": lambda: getattr(ck, kname)(x, check=False, threads=2),
+                "c_source_1thread": None if kernel.select is None else
+                    (lambda: getattr(ck, kernel.select[0])(x, check=False, threads=1)),
                 "casadi_map_c": lambda: mapped(x, p_vec),
                 "casadi_compile_c": lambda: ext(x),
                 "copy_floor": lambda: np.copyto(dst, src),
+                "copy_floor_fresh": lambda: np.copyto(np.empty_like(src), src),
             }
             errors = {}
             methods = {m: fn for m, fn in methods.items() if fn is not None}
             for m in methods:
-                if m == "copy_floor":
+                if m.startswith("copy_floor"):
                     continue
                 got, want = methods[m](), (ref[:k_tb] if m == "textbook" else ref)
+                if m == "c_source_1thread":
+                    got = got[..., list(kernel.select[1])]
                 errors[m] = float(np.max(np.abs(got - want) / np.maximum(1, np.abs(want))))
                 assert errors[m] < 1e-12, (name, kname, m, errors[m])
             load0 = os.getloadavg()[0]
@@ -257,7 +296,8 @@ def main():
                     seconds[m] = (time.perf_counter() - t0) * n / k_tb  # per state at k_tb points, × N
                     continue
                 seconds[m] = median_time(fn, 3 if m.startswith("lambdify") and n >= 10**6 else args.repeat)
-            seconds.setdefault("textbook", None)
+            for m in METHODS:
+                seconds.setdefault(m, None)
             row = {"example": name, "kernel": kname, "N": n, "seconds": seconds, "max_rel_error": errors,
                    "textbook_points": k_tb, "load": (load0, os.getloadavg()[0])}
             rows.append(row)
@@ -267,11 +307,18 @@ def main():
                   f" textbook {_ratio(t['textbook'], t['c_1thread'], '.0f')}, numpy {t['numpy'] / t['c_1thread']:.1f}x,"
                   f" C1/floor {t['c_1thread'] / t['copy_floor']:.2f}, 2thr/1 {t['c_1thread'] / t['c_2threads']:.2f}x"
                   f" (load {row['load'][0]:.2f}-{row['load'][1]:.2f})", flush=True)
+    points = {}
+    for name in mods:
+        module, nk, ck, cas = mods[name]
+        points[name] = single_point(nk, ck, cas)
+        print(f"single-point vector_fields, µs a call, {name}: "
+              + ", ".join(f"{k} {v:.2f}" for k, v in points[name].items()), flush=True)
     info["uptime_end"] = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     print(info["uptime_end"])
     print(table(rows))
     Path(args.out).mkdir(parents=True, exist_ok=True)
-    (Path(args.out) / "c_backend.json").write_text(json.dumps({"machine": info, "setup": setup, "rows": rows},
+    (Path(args.out) / "c_backend.json").write_text(json.dumps({"machine": info, "setup": setup, "rows": rows,
+                                                                 "single_point_us": points},
                                                               indent=2))
 
 

@@ -5698,7 +5698,7 @@ class BufferEvaluator:
     backend's conventions: each argument's last axis is its size, leading axes are the batch;
     the parameter argument may be left out or None (PARAMS' defaults). It returns float64
     values of shape ``batch + LAYOUT[name][0]``, equal to the numpy kernel's (without its
-    domain check: call ``domain_margins`` or the numpy ``check_domain`` for that).
+    domain check: call ``domain_margins`` or the numpy module's ``check_domain`` for that).
 
     CasADi reads the arguments' memory and writes the result's directly (memoryviews, no DM
     conversion): no copies when the arguments are C-contiguous float64 arrays, a copy of an
