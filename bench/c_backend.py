@@ -118,7 +118,7 @@ def textbook_call(name, kname):
 
 def casadi_map_c(function, parameter, n, build, tag):
     """CasADi C of ``function.map(n, "serial")`` (parameter passed once), cc -O3 -march=native,
-    called through Function.buffer() on the caller's buffers: fn(x) → (N, rows, cols) view."""
+    called through Function.buffer() on the caller's buffers: fn(x, p) → (N, rows, cols) view."""
     shared = [] if parameter is None else [parameter]
     mapped = function.map(f"{tag}_map", "serial", n, shared, [])
     folder = build / f"{tag}_{n}"
@@ -132,7 +132,6 @@ def casadi_map_c(function, parameter, n, build, tag):
     ext = ca.external(f"{tag}_map", importer)
     buf, evaluate = ext.buffer()
     rows, cols = function.size_out(0)
-    p = np.array([], dtype=float)
 
     def call(x, params):
         out = np.empty((x.shape[0], cols, rows))
@@ -142,13 +141,14 @@ def casadi_map_c(function, parameter, n, build, tag):
         evaluate()
         return out.transpose(0, 2, 1)
 
-    call.keep = (ext, importer, buf, evaluate, p)
+    call.keep = (ext, importer, buf, evaluate)  # the buffer holds raw pointers into these
     return call
 
 
 def single_point(nk, ck, cas, repeat=20000):
-    """µs per single-point vector_fields call: numpy, C, CasADi through DM, evaluator(), and
-    the bare buffer() evaluation (arguments already set)."""
+    """µs per single-point vector_fields call: numpy and C as called by default (with their
+    domain check), CasADi through DM, evaluator() and the bare buffer() evaluation (arguments
+    already set), which do not check the domain."""
     x = np.array([0.1, 0.2, 0.3, 0.4, 0.5])
     p = np.array(list(nk.PARAMS.values()), dtype=float)
     ev = cas.evaluator("vector_fields")
