@@ -64,9 +64,12 @@ def chart_obstruction(system, fields, z):
     def value(i, j, point, memo):
         out = number(fields[i, j], point, memo)
         try:
-            return complex(out)
+            c = complex(out)
         except TypeError:  # a symbol left, zoo, nan: this point proves nothing
             return None
+        # off the real domain (a root of a negative number) identities that rely on the
+        # positivity facts may fail: such a point proves nothing either
+        return c if abs(c.imag) <= TOLERANCE * (1 + abs(c.real)) else None
 
     checks = [((2, 1), f"ψ̇ has a w_2 term in the chart ({u}, {v})", False)]
     checks.append(((2, 0), f"σ = ψ̇/w_1 depends on {u} in the chart ({u}, {v})", True))
