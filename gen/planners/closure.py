@@ -130,18 +130,20 @@ class ClosureWatch:
 
     The margin is the Ferrari–Canny ε = min over unit u of max_k u·w_k (the support function of
     the wrench hull at its minimum), so moving every primitive wrench by at most δ changes it
-    by at most δ. Per stratum a *reference* (wrenches, exact margin, contact coordinates) is kept; a sampled state
+    by at most δ. Per stratum a *reference* (wrenches, exact margin) is kept; a sampled state
     whose wrenches are within δ of the reference's has margin >= reference − δ, and only when
     that bound falls below ``keep`` × the reference is the exact margin computed there (it
-    becomes the new reference). States whose in-contact coordinates equal the reference's (the
-    contacts did not move: lifts, slides, the object's own motion) have its margin.
+    becomes the new reference). States whose in-contact coordinates equal those of the last state
+    checked on the stratum (the contacts did not move: lifts, slides, the object's own motion)
+    have its bound.
     :meth:`check` returns the worst lower bound over its states and raises
     :class:`ForceClosureLost` at an exact margin <= 0.
     """
 
     def __init__(self, k, p=None, edges=8, keep=0.5):
         self.k, self.p, self.edges, self.keep = k, p, edges, keep
-        self.refs: dict = {}
+        self.refs: dict = {}  # stratum → (wrenches, exact margin)
+        self.last: dict = {}  # stratum → (in-contact coordinates, bound) of the last state checked
         self.exact = 0  # convex hulls computed
         self.samples = 0  # states checked
         rows = {f: [k.STATE.index(name) for name in k.STATE[5 * i:5 * i + 5]] for i, f in enumerate(k.FINGERS)}
@@ -150,8 +152,10 @@ class ClosureWatch:
     def wrenches(self, X, stratum) -> np.ndarray:
         """(S, K, 6) primitive wrenches of ``stratum``'s contacts at the states X (S, n)."""
         fingers = self.k.STRATA[stratum]["contacts"]
-        points = np.stack([np.asarray(getattr(self.k, f"position_object_at_{f}")(X, self.p)) for f in fingers], 1)
-        normals = np.stack([-np.asarray(getattr(self.k, f"frame_object_at_{f}")(X, self.p))[..., 2]
+        # no domain check here: the caller keeps only states it has checked
+        points = np.stack([np.asarray(getattr(self.k, f"position_object_at_{f}")(X, self.p, check=False))
+                           for f in fingers], 1)
+        normals = np.stack([-np.asarray(getattr(self.k, f"frame_object_at_{f}")(X, self.p, check=False))[..., 2]
                             for f in fingers], 1)
         soft = [self.k.CONTACT_MODELS[f] == "soft_finger" for f in fingers]
         return primitive_wrenches_batch(points, normals, self.k.FRICTION, soft, self.k.TORSION, self.edges)
@@ -160,24 +164,26 @@ class ClosureWatch:
         """The worst margin bound over the states X (S, n) on ``stratum`` (``index``: the plan
         position, for the error)."""
         X = np.atleast_2d(np.asarray(X, float))
-        ref = self.refs.get(stratum)
         rows = self._rows[stratum]
-        if ref is not None and np.array_equal(X[:, rows], np.broadcast_to(ref[2], (len(X), len(rows)))):
-            self.samples += len(X)  # the contacts have not moved since the reference: the same margin
-            return ref[1]
+        last = self.last.get(stratum)
+        if last is not None and np.array_equal(X[:, rows], np.broadcast_to(last[0], (len(X), len(rows)))):
+            self.samples += len(X)  # the contacts have not moved since the last check: the same bound
+            return last[1]
         worst = np.inf
-        for x, w in zip(X, self.wrenches(X, stratum)):
+        for w in self.wrenches(X, stratum):
             self.samples += 1
             ref = self.refs.get(stratum)
+            value = None
             if ref is not None:
-                bound = ref[1] - float(np.max(np.linalg.norm(w - ref[0], axis=1)))
-                if bound >= self.keep * ref[1]:
-                    worst = min(worst, bound)
-                    continue
-            margin = closure_margin(w)
-            self.exact += 1
-            if margin <= 0:
-                raise ForceClosureLost(index, stratum, margin)
-            self.refs[stratum] = (w, margin, x[rows].copy())
-            worst = min(worst, margin)
+                value = ref[1] - float(np.max(np.linalg.norm(w - ref[0], axis=1)))
+                if value < self.keep * ref[1]:
+                    value = None
+            if value is None:
+                value = closure_margin(w)
+                self.exact += 1
+                if value <= 0:
+                    raise ForceClosureLost(index, stratum, value)
+                self.refs[stratum] = (w, value)
+            worst = min(worst, value)
+        self.last[stratum] = (X[-1, rows].copy(), value)  # the last state's bound
         return float(worst)
