@@ -2,9 +2,9 @@
 
 Plans (and simulates, with force closure checked) the 60° turn about (−1, 1, 1) of
 examples/four_fingers_sphere.yaml — target < 10 s — and with ``--all`` also 180° about z and
-two full turns about x. Each line: wall time (best of ``--repeats``), segments, steps, lifts,
-orientation error, contact-coordinate error at the goal and along the way, worst force-closure
-margin. Baseline, in the same run: replaying the plan's steps on the full stratum kernels
+two full turns about x. Each line: wall and process CPU time (best of ``--repeats``), segments,
+steps, lifts, orientation error, contact-coordinate error at the goal and along the way, worst
+force-closure margin. Baseline, in the same run: replaying the plan's steps on the full stratum kernels
 (``vector_fields_<S>`` over the whole state, DOP853 at the planner's tolerances) — the cost of
 simulating the plan alone, with no planning, closure or clearance work; its end must match
 the plan's. The load average is printed first.
@@ -54,16 +54,17 @@ def main(argv=None) -> int:
     ok = True
     for name in names:
         axis, degrees = CASES[name]
-        best, plan = float("inf"), None
+        best, cpu, plan = float("inf"), float("inf"), None
         for _ in range(args.repeats if name == names[0] else 1):
-            began = time.perf_counter()
+            began, began_cpu = time.perf_counter(), time.process_time()
             plan = plan_gait(k, axis, np.radians(degrees))
             best = min(best, time.perf_counter() - began)
+            cpu = min(cpu, time.process_time() - began_cpu)
         began = time.perf_counter()
         end = replay(k, plan)
         base = time.perf_counter() - began
         lifts = sum(1 for step in plan.steps if step.kind == "lift")
-        line = (f"{name:>20}: {best:6.2f} s, {plan.segments} segments, {len(plan.steps)} steps, {lifts} lifts, "
+        line = (f"{name:>20}: {best:6.2f} s (CPU {cpu:.2f} s), {plan.segments} segments, {len(plan.steps)} steps, {lifts} lifts, "
                 f"orientation error {plan.orientation_error:.2g} rad, contact error {plan.contact_error:.2g} "
                 f"(along {plan.contact_error_along:.2g}), worst margin {plan.worst_margin:.3f}; "
                 f"baseline replay {base:.2f} s (plan/replay {best / base:.2f}, replay end off by "
