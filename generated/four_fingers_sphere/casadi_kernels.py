@@ -46,7 +46,7 @@ DOMAIN_CONDITIONS = (
     'object at d: chart pole (u_o_d = ±π/2)',
     'contact d: curvature sum K_f + K̃_o is singular',
 )
-KERNELS = ('vector_fields', 'rhs', 'domain_margins', 'position_finger_a', 'frame_finger_a', 'metric_form_finger_a', 'curvature_form_finger_a', 'torsion_form_finger_a', 'position_object_at_a', 'frame_object_at_a', 'metric_form_object_at_a', 'curvature_form_object_at_a', 'torsion_form_object_at_a', 'position_finger_b', 'frame_finger_b', 'metric_form_finger_b', 'curvature_form_finger_b', 'torsion_form_finger_b', 'position_object_at_b', 'frame_object_at_b', 'metric_form_object_at_b', 'curvature_form_object_at_b', 'torsion_form_object_at_b', 'position_finger_c', 'frame_finger_c', 'metric_form_finger_c', 'curvature_form_finger_c', 'torsion_form_finger_c', 'position_object_at_c', 'frame_object_at_c', 'metric_form_object_at_c', 'curvature_form_object_at_c', 'torsion_form_object_at_c', 'position_finger_d', 'frame_finger_d', 'metric_form_finger_d', 'curvature_form_finger_d', 'torsion_form_finger_d', 'position_object_at_d', 'frame_object_at_d', 'metric_form_object_at_d', 'curvature_form_object_at_d', 'torsion_form_object_at_d', 'vector_fields_S_B', 'vector_fields_S_a_b_c', 'vector_fields_S_a_b_d', 'vector_fields_S_a_c_d', 'vector_fields_S_b_c_d', 'lift_fields', 'extended_fields')
+KERNELS = ('vector_fields', 'rhs', 'domain_margins', 'position_finger_a', 'frame_finger_a', 'metric_form_finger_a', 'curvature_form_finger_a', 'torsion_form_finger_a', 'position_object_at_a', 'frame_object_at_a', 'metric_form_object_at_a', 'curvature_form_object_at_a', 'torsion_form_object_at_a', 'position_finger_b', 'frame_finger_b', 'metric_form_finger_b', 'curvature_form_finger_b', 'torsion_form_finger_b', 'position_object_at_b', 'frame_object_at_b', 'metric_form_object_at_b', 'curvature_form_object_at_b', 'torsion_form_object_at_b', 'position_finger_c', 'frame_finger_c', 'metric_form_finger_c', 'curvature_form_finger_c', 'torsion_form_finger_c', 'position_object_at_c', 'frame_object_at_c', 'metric_form_object_at_c', 'curvature_form_object_at_c', 'torsion_form_object_at_c', 'position_finger_d', 'frame_finger_d', 'metric_form_finger_d', 'curvature_form_finger_d', 'torsion_form_finger_d', 'position_object_at_d', 'frame_object_at_d', 'metric_form_object_at_d', 'curvature_form_object_at_d', 'torsion_form_object_at_d', 'vector_fields_S_B', 'vector_fields_S_a_b_c', 'vector_fields_S_a_b_d', 'vector_fields_S_a_c_d', 'vector_fields_S_b_c_d', 'lift_fields', 'extended_fields', 'phall_rhs_m4', 'finger_fields_a', 'finger_fields_b', 'finger_fields_c', 'finger_fields_d')
 # kernel: (output shape as the numpy backend returns it per point, index of the parameter argument or None)
 LAYOUT = {
     "vector_fields": ((31, 14), 1),
@@ -99,6 +99,11 @@ LAYOUT = {
     "vector_fields_S_b_c_d": ((31, 18), 1),
     "lift_fields": ((31, 4), 1),
     "extended_fields": ((31, 26), 1),
+    "phall_rhs_m4": ((10,), None),
+    "finger_fields_a": ((5, 5), 1),
+    "finger_fields_b": ((5, 5), 1),
+    "finger_fields_c": ((5, 5), 1),
+    "finger_fields_d": ((5, 5), 1),
 }
 FINGERS = ['a', 'b', 'c', 'd']
 STRATA = {'S_B': {'contacts': ['a', 'b', 'c', 'd'], 'lifted': [], 'inputs': ['v_po_x', 'v_po_y', 'v_po_z', 'omega_po_x', 'omega_po_y', 'omega_po_z', 'omega_x_a', 'omega_y_a', 'omega_x_b', 'omega_y_b', 'omega_x_c', 'omega_y_c', 'omega_x_d', 'omega_y_d']}, 'S_a_b_c': {'contacts': ['a', 'b', 'c'], 'lifted': ['d'], 'inputs': ['v_po_x', 'v_po_y', 'v_po_z', 'omega_po_x', 'omega_po_y', 'omega_po_z', 'omega_x_a', 'omega_y_a', 'omega_x_b', 'omega_y_b', 'omega_x_c', 'omega_y_c', 'v_x_d', 'v_y_d', 'omega_x_d', 'omega_y_d', 'omega_z_d', 'v_z_d']}, 'S_a_b_d': {'contacts': ['a', 'b', 'd'], 'lifted': ['c'], 'inputs': ['v_po_x', 'v_po_y', 'v_po_z', 'omega_po_x', 'omega_po_y', 'omega_po_z', 'omega_x_a', 'omega_y_a', 'omega_x_b', 'omega_y_b', 'v_x_c', 'v_y_c', 'omega_x_c', 'omega_y_c', 'omega_z_c', 'v_z_c', 'omega_x_d', 'omega_y_d']}, 'S_a_c_d': {'contacts': ['a', 'c', 'd'], 'lifted': ['b'], 'inputs': ['v_po_x', 'v_po_y', 'v_po_z', 'omega_po_x', 'omega_po_y', 'omega_po_z', 'omega_x_a', 'omega_y_a', 'v_x_b', 'v_y_b', 'omega_x_b', 'omega_y_b', 'omega_z_b', 'v_z_b', 'omega_x_c', 'omega_y_c', 'omega_x_d', 'omega_y_d']}, 'S_b_c_d': {'contacts': ['b', 'c', 'd'], 'lifted': ['a'], 'inputs': ['v_po_x', 'v_po_y', 'v_po_z', 'omega_po_x', 'omega_po_y', 'omega_po_z', 'v_x_a', 'v_y_a', 'omega_x_a', 'omega_y_a', 'omega_z_a', 'v_z_a', 'omega_x_b', 'omega_y_b', 'omega_x_c', 'omega_y_c', 'omega_x_d', 'omega_y_d']}}
@@ -110,6 +115,7 @@ FRICTION = 0.8
 TORSION = 0.2
 CONTACT_MODELS = {'a': 'soft_finger', 'b': 'soft_finger', 'c': 'soft_finger', 'd': 'soft_finger'}
 OBJECT_SURFACE = 'sphere'
+FINGER_LIE = {'a': {'generators': ['omega_x_a', 'omega_y_a', 'S_b_c_d:v_x_a', 'S_b_c_d:v_y_a'], 'basis': ['omega_x_a', 'omega_y_a', 'S_b_c_d:v_x_a', 'S_b_c_d:v_y_a', '[omega_x_a,omega_y_a]'], 'hall_basis': ['g1', 'g2', 'g3', 'g4', '[g1,g2]', '[g1,g3]', '[g1,g4]', '[g2,g3]', '[g2,g4]', '[g3,g4]'], 'basis_index': [0, 1, 2, 3, 4], 'phall_rhs': 'phall_rhs_m4'}, 'b': {'generators': ['omega_x_b', 'omega_y_b', 'S_a_c_d:v_x_b', 'S_a_c_d:v_y_b'], 'basis': ['omega_x_b', 'omega_y_b', 'S_a_c_d:v_x_b', 'S_a_c_d:v_y_b', '[omega_x_b,omega_y_b]'], 'hall_basis': ['g1', 'g2', 'g3', 'g4', '[g1,g2]', '[g1,g3]', '[g1,g4]', '[g2,g3]', '[g2,g4]', '[g3,g4]'], 'basis_index': [0, 1, 2, 3, 4], 'phall_rhs': 'phall_rhs_m4'}, 'c': {'generators': ['omega_x_c', 'omega_y_c', 'S_a_b_d:v_x_c', 'S_a_b_d:v_y_c'], 'basis': ['omega_x_c', 'omega_y_c', 'S_a_b_d:v_x_c', 'S_a_b_d:v_y_c', '[omega_x_c,omega_y_c]'], 'hall_basis': ['g1', 'g2', 'g3', 'g4', '[g1,g2]', '[g1,g3]', '[g1,g4]', '[g2,g3]', '[g2,g4]', '[g3,g4]'], 'basis_index': [0, 1, 2, 3, 4], 'phall_rhs': 'phall_rhs_m4'}, 'd': {'generators': ['omega_x_d', 'omega_y_d', 'S_a_b_c:v_x_d', 'S_a_b_c:v_y_d'], 'basis': ['omega_x_d', 'omega_y_d', 'S_a_b_c:v_x_d', 'S_a_b_c:v_y_d', '[omega_x_d,omega_y_d]'], 'hall_basis': ['g1', 'g2', 'g3', 'g4', '[g1,g2]', '[g1,g3]', '[g1,g4]', '[g2,g3]', '[g2,g4]', '[g3,g4]'], 'basis_index': [0, 1, 2, 3, 4], 'phall_rhs': 'phall_rhs_m4'}}
 
 
 
@@ -5656,6 +5662,301 @@ def _build_extended_fields():
 
 
 extended_fields = _build_extended_fields()
+
+
+def _build_phall_rhs_m4():
+    """Chen–Fliess–Sussmann equation ḣ = A(h) v of S = e^{h_s B_s} ⋯ e^{h_1 B_1} in the free nilpotent Lie algebra of order 2 on 4 generators (a finger's extended system, FINGER_LIE; docs/theory.md §5). Shape (..., 10)."""
+    h = ca.SX.sym("h", 10)
+    v = ca.SX.sym("v", 10)
+    h1 = h[0]
+    h2 = h[1]
+    h3 = h[2]
+    v1 = v[0]
+    v2 = v[1]
+    v3 = v[2]
+    v4 = v[3]
+    v5 = v[4]
+    v6 = v[5]
+    v7 = v[6]
+    v8 = v[7]
+    v9 = v[8]
+    v10 = v[9]
+    out = ca.SX.zeros(10)
+    out[0] = v1
+    out[1] = v2
+    out[2] = v3
+    out[3] = v4
+    out[4] = h1*v2 + v5
+    out[5] = h1*v3 + v6
+    out[6] = h1*v4 + v7
+    out[7] = h2*v3 + v8
+    out[8] = h2*v4 + v9
+    out[9] = h3*v4 + v10
+    return ca.Function("phall_rhs_m4", [h, v], [out],
+                       ["h", "v"], ["hdot"])
+
+
+phall_rhs_m4 = _build_phall_rhs_m4()
+
+
+def _build_finger_fields_a():
+    """Finger a's extended fields on its own contact coordinates (u_a, v_a, u_o_a, v_o_a, psi_a; the other rows of these EXTENDED_FIELDS columns are zero): columns FINGER_LIE['a']['basis']. Shape (..., 5, 5)."""
+    x = ca.SX.sym("x", 31)
+    p = ca.SX.sym("p", 4)
+    u_a = x[0]
+    u_o_a = x[2]
+    psi_a = x[4]
+    r_o = p[0]
+    r_f = p[1]
+    _t0 = r_f + r_o
+    _t1 = 1/(_t0)
+    _t2 = _t1*r_o
+    _t3 = ca.cos(u_a)
+    _t4 = 1/(_t3)
+    _t5 = _t0**(-2)
+    _t6 = r_o**2
+    _t7 = _t6/_t3**2
+    _t8 = ca.sin(psi_a)
+    _t9 = _t1*_t8
+    _t10 = _t9*r_f
+    _t11 = ca.cos(psi_a)
+    _t12 = _t1*_t11
+    _t13 = _t12*r_f
+    _t14 = r_f**2
+    _t15 = 1/(_t14 + _t6 + 2*r_f*r_o)
+    _t16 = ca.tan(u_a)
+    _t17 = _t16*r_o
+    _t18 = _t17*r_f
+    _t19 = 1/(ca.cos(u_o_a))
+    _t20 = ca.tan(u_o_a)
+    _t21 = _t11*_t20
+    _t22 = _t21*r_f
+    out = ca.SX.zeros(5, 5)
+    out[0, 0] = 0
+    out[0, 1] = -_t2
+    out[0, 2] = -_t1
+    out[0, 3] = 0
+    out[0, 4] = 0
+    out[1, 0] = _t2*_t4
+    out[1, 1] = 0
+    out[1, 2] = 0
+    out[1, 3] = -_t1*_t4
+    out[1, 4] = _t5*_t7*ca.sin(u_a)
+    out[2, 0] = -_t10
+    out[2, 1] = -_t13
+    out[2, 2] = _t12
+    out[2, 3] = -_t9
+    out[2, 4] = -_t15*_t18*_t8
+    out[3, 0] = -_t13*_t19
+    out[3, 1] = _t10*_t19
+    out[3, 2] = -_t19*_t9
+    out[3, 3] = -_t12*_t19
+    out[3, 4] = -_t11*_t18*_t19*_t5
+    out[4, 0] = _t1*(-_t17 + _t22)
+    out[4, 1] = -_t10*_t20
+    out[4, 2] = _t20*_t9
+    out[4, 3] = _t1*(_t16 + _t21)
+    out[4, 4] = _t15*(_t14 + _t17*_t22 - _t7)
+    return ca.Function("finger_fields_a", [x, p], [out],
+                       ["x", "p"], ["G"])
+
+
+finger_fields_a = _build_finger_fields_a()
+
+
+def _build_finger_fields_b():
+    """Finger b's extended fields on its own contact coordinates (u_b, v_b, u_o_b, v_o_b, psi_b; the other rows of these EXTENDED_FIELDS columns are zero): columns FINGER_LIE['b']['basis']. Shape (..., 5, 5)."""
+    x = ca.SX.sym("x", 31)
+    p = ca.SX.sym("p", 4)
+    u_b = x[5]
+    u_o_b = x[7]
+    psi_b = x[9]
+    r_o = p[0]
+    r_f = p[1]
+    _t0 = r_f + r_o
+    _t1 = 1/(_t0)
+    _t2 = _t1*r_o
+    _t3 = ca.cos(u_b)
+    _t4 = 1/(_t3)
+    _t5 = _t0**(-2)
+    _t6 = r_o**2
+    _t7 = _t6/_t3**2
+    _t8 = ca.sin(psi_b)
+    _t9 = _t1*_t8
+    _t10 = _t9*r_f
+    _t11 = ca.cos(psi_b)
+    _t12 = _t1*_t11
+    _t13 = _t12*r_f
+    _t14 = r_f**2
+    _t15 = 1/(_t14 + _t6 + 2*r_f*r_o)
+    _t16 = ca.tan(u_b)
+    _t17 = _t16*r_o
+    _t18 = _t17*r_f
+    _t19 = 1/(ca.cos(u_o_b))
+    _t20 = ca.tan(u_o_b)
+    _t21 = _t11*_t20
+    _t22 = _t21*r_f
+    out = ca.SX.zeros(5, 5)
+    out[0, 0] = 0
+    out[0, 1] = -_t2
+    out[0, 2] = -_t1
+    out[0, 3] = 0
+    out[0, 4] = 0
+    out[1, 0] = _t2*_t4
+    out[1, 1] = 0
+    out[1, 2] = 0
+    out[1, 3] = -_t1*_t4
+    out[1, 4] = _t5*_t7*ca.sin(u_b)
+    out[2, 0] = -_t10
+    out[2, 1] = -_t13
+    out[2, 2] = _t12
+    out[2, 3] = -_t9
+    out[2, 4] = -_t15*_t18*_t8
+    out[3, 0] = -_t13*_t19
+    out[3, 1] = _t10*_t19
+    out[3, 2] = -_t19*_t9
+    out[3, 3] = -_t12*_t19
+    out[3, 4] = -_t11*_t18*_t19*_t5
+    out[4, 0] = _t1*(-_t17 + _t22)
+    out[4, 1] = -_t10*_t20
+    out[4, 2] = _t20*_t9
+    out[4, 3] = _t1*(_t16 + _t21)
+    out[4, 4] = _t15*(_t14 + _t17*_t22 - _t7)
+    return ca.Function("finger_fields_b", [x, p], [out],
+                       ["x", "p"], ["G"])
+
+
+finger_fields_b = _build_finger_fields_b()
+
+
+def _build_finger_fields_c():
+    """Finger c's extended fields on its own contact coordinates (u_c, v_c, u_o_c, v_o_c, psi_c; the other rows of these EXTENDED_FIELDS columns are zero): columns FINGER_LIE['c']['basis']. Shape (..., 5, 5)."""
+    x = ca.SX.sym("x", 31)
+    p = ca.SX.sym("p", 4)
+    u_c = x[10]
+    u_o_c = x[12]
+    psi_c = x[14]
+    r_o = p[0]
+    r_f = p[1]
+    _t0 = r_f + r_o
+    _t1 = 1/(_t0)
+    _t2 = _t1*r_o
+    _t3 = ca.cos(u_c)
+    _t4 = 1/(_t3)
+    _t5 = _t0**(-2)
+    _t6 = r_o**2
+    _t7 = _t6/_t3**2
+    _t8 = ca.sin(psi_c)
+    _t9 = _t1*_t8
+    _t10 = _t9*r_f
+    _t11 = ca.cos(psi_c)
+    _t12 = _t1*_t11
+    _t13 = _t12*r_f
+    _t14 = r_f**2
+    _t15 = 1/(_t14 + _t6 + 2*r_f*r_o)
+    _t16 = ca.tan(u_c)
+    _t17 = _t16*r_o
+    _t18 = _t17*r_f
+    _t19 = 1/(ca.cos(u_o_c))
+    _t20 = ca.tan(u_o_c)
+    _t21 = _t11*_t20
+    _t22 = _t21*r_f
+    out = ca.SX.zeros(5, 5)
+    out[0, 0] = 0
+    out[0, 1] = -_t2
+    out[0, 2] = -_t1
+    out[0, 3] = 0
+    out[0, 4] = 0
+    out[1, 0] = _t2*_t4
+    out[1, 1] = 0
+    out[1, 2] = 0
+    out[1, 3] = -_t1*_t4
+    out[1, 4] = _t5*_t7*ca.sin(u_c)
+    out[2, 0] = -_t10
+    out[2, 1] = -_t13
+    out[2, 2] = _t12
+    out[2, 3] = -_t9
+    out[2, 4] = -_t15*_t18*_t8
+    out[3, 0] = -_t13*_t19
+    out[3, 1] = _t10*_t19
+    out[3, 2] = -_t19*_t9
+    out[3, 3] = -_t12*_t19
+    out[3, 4] = -_t11*_t18*_t19*_t5
+    out[4, 0] = _t1*(-_t17 + _t22)
+    out[4, 1] = -_t10*_t20
+    out[4, 2] = _t20*_t9
+    out[4, 3] = _t1*(_t16 + _t21)
+    out[4, 4] = _t15*(_t14 + _t17*_t22 - _t7)
+    return ca.Function("finger_fields_c", [x, p], [out],
+                       ["x", "p"], ["G"])
+
+
+finger_fields_c = _build_finger_fields_c()
+
+
+def _build_finger_fields_d():
+    """Finger d's extended fields on its own contact coordinates (u_d, v_d, u_o_d, v_o_d, psi_d; the other rows of these EXTENDED_FIELDS columns are zero): columns FINGER_LIE['d']['basis']. Shape (..., 5, 5)."""
+    x = ca.SX.sym("x", 31)
+    p = ca.SX.sym("p", 4)
+    u_d = x[15]
+    u_o_d = x[17]
+    psi_d = x[19]
+    r_o = p[0]
+    r_f = p[1]
+    _t0 = r_f + r_o
+    _t1 = 1/(_t0)
+    _t2 = _t1*r_o
+    _t3 = ca.cos(u_d)
+    _t4 = 1/(_t3)
+    _t5 = _t0**(-2)
+    _t6 = r_o**2
+    _t7 = _t6/_t3**2
+    _t8 = ca.sin(psi_d)
+    _t9 = _t1*_t8
+    _t10 = _t9*r_f
+    _t11 = ca.cos(psi_d)
+    _t12 = _t1*_t11
+    _t13 = _t12*r_f
+    _t14 = r_f**2
+    _t15 = 1/(_t14 + _t6 + 2*r_f*r_o)
+    _t16 = ca.tan(u_d)
+    _t17 = _t16*r_o
+    _t18 = _t17*r_f
+    _t19 = 1/(ca.cos(u_o_d))
+    _t20 = ca.tan(u_o_d)
+    _t21 = _t11*_t20
+    _t22 = _t21*r_f
+    out = ca.SX.zeros(5, 5)
+    out[0, 0] = 0
+    out[0, 1] = -_t2
+    out[0, 2] = -_t1
+    out[0, 3] = 0
+    out[0, 4] = 0
+    out[1, 0] = _t2*_t4
+    out[1, 1] = 0
+    out[1, 2] = 0
+    out[1, 3] = -_t1*_t4
+    out[1, 4] = _t5*_t7*ca.sin(u_d)
+    out[2, 0] = -_t10
+    out[2, 1] = -_t13
+    out[2, 2] = _t12
+    out[2, 3] = -_t9
+    out[2, 4] = -_t15*_t18*_t8
+    out[3, 0] = -_t13*_t19
+    out[3, 1] = _t10*_t19
+    out[3, 2] = -_t19*_t9
+    out[3, 3] = -_t12*_t19
+    out[3, 4] = -_t11*_t18*_t19*_t5
+    out[4, 0] = _t1*(-_t17 + _t22)
+    out[4, 1] = -_t10*_t20
+    out[4, 2] = _t20*_t9
+    out[4, 3] = _t1*(_t16 + _t21)
+    out[4, 4] = _t15*(_t14 + _t17*_t22 - _t7)
+    return ca.Function("finger_fields_d", [x, p], [out],
+                       ["x", "p"], ["G"])
+
+
+finger_fields_d = _build_finger_fields_d()
 
 
 
