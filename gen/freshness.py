@@ -57,8 +57,23 @@ def stale_reason(spec, folder) -> str | None:
     return None
 
 
+def recorded_backends(folder) -> tuple:
+    """The backends the folder's manifest says were generated (those this nhgen knows), in
+    their recorded order; the defaults (numpy, casadi) without a readable manifest."""
+    from .backends import BACKENDS, DEFAULT_BACKENDS
+
+    try:
+        names = json.loads((Path(folder) / "manifest.json").read_text(encoding="utf-8"))["backends"]
+        known = tuple(name for name in names if isinstance(name, str) and name in BACKENDS)
+    except (OSError, ValueError, KeyError, TypeError):
+        known = ()
+    return known or tuple(DEFAULT_BACKENDS)
+
+
 def ensure_fresh(spec, spec_path, out_root, notify=None, progress=None) -> Path:
-    """``<out_root>/<spec.name>``, (re)generated first (numpy and casadi) when missing or stale.
+    """``<out_root>/<spec.name>``, (re)generated first when missing or stale — with the backends
+    it was generated with (:func:`recorded_backends`: a folder made with ``--backend
+    numpy,casadi,c`` keeps its compiled kernels), numpy and casadi for a new folder.
 
     ``notify(message)`` hears why (unless the folder simply does not exist yet) and the
     "generating …" line; None: silent.
@@ -73,7 +88,7 @@ def ensure_fresh(spec, spec_path, out_root, notify=None, progress=None) -> Path:
             notify(f"{reason}: regenerating")
         if notify:
             notify(f"generating {spec_path} → {folder}/")
-        result = generate(spec_path, ("numpy", "casadi"), progress)
+        result = generate(spec_path, recorded_backends(folder), progress)
         write_tree_atomic(folder, result.files)
     return folder
 

@@ -118,3 +118,22 @@ def test_prune_removes_only_nhgen_outputs(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["chained_form", "mine"]
     check = run_cli("generate", EXAMPLES / "chained_form.yaml", "--check", "--prune", "-o", out)
     assert check.returncode == 0, check.stdout
+
+
+def test_a_stale_folder_is_regenerated_with_the_backends_it_had(tmp_path):
+    """A folder generated with the c backend keeps it when `plan` & co. regenerate it (the
+    planners would otherwise fall back to numpy without a word after a spec edit)."""
+    import cli
+    from gen.freshness import ensure_fresh, recorded_backends
+    from gen.spec import load_spec
+
+    spec_path = tmp_path / "chained_form.yaml"
+    shutil.copy(EXAMPLES / "chained_form.yaml", spec_path)
+    assert cli.main(["generate", str(spec_path), "-o", str(tmp_path / "out"), "-q", "--backend", "numpy,c"]) == 0
+    folder = tmp_path / "out" / "chained_form"
+    assert recorded_backends(folder) == ("numpy", "c")
+    spec_path.write_text(spec_path.read_text() + "\n# edited\n")
+    ensure_fresh(load_spec(spec_path), spec_path, tmp_path / "out")
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert manifest["backends"] == ["numpy", "c"] and (folder / "c_kernels.py").is_file()
+    assert recorded_backends(tmp_path / "nowhere") == ("numpy", "casadi")
