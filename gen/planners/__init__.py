@@ -16,13 +16,29 @@ by a small numeric evaluator (:mod:`gen.planners.states`); ``tests/test_planners
 checks it.
 """
 
-from .ls import (LSPass, LSResult, flows_coordinates, hall_structure, nominal_coordinates,
-                 phall_coordinates, realize_coordinates, steer_ls)
-from .motions import (bracket_flows, bracket_motion, flows_to_segments, hall_trees, inverse_flows,
-                      merge_flows, parse_tree, tree_degree, tree_label)
-from .plan import Plan
-from .registry import PLANNERS
-from .simulate import PlannerSingularity, Trajectory, normalize_controls, simulate
+# Imported on first use (PEP 562): building the command line needs only the registry, and
+# importing scipy.integrate on every `nhgen` start cost ~0.45 s of CPU.
+_WHERE = {
+    "LSPass": "ls", "LSResult": "ls", "flows_coordinates": "ls", "hall_structure": "ls",
+    "nominal_coordinates": "ls", "phall_coordinates": "ls", "realize_coordinates": "ls", "steer_ls": "ls",
+    "bracket_flows": "motions", "bracket_motion": "motions", "flows_to_segments": "motions",
+    "hall_trees": "motions", "inverse_flows": "motions", "merge_flows": "motions", "parse_tree": "motions",
+    "tree_degree": "motions", "tree_label": "motions",
+    "Plan": "plan", "PLANNERS": "registry",
+    "PlannerSingularity": "simulate", "Trajectory": "simulate", "normalize_controls": "simulate",
+    "simulate": "simulate",
+}
+
+
+def __getattr__(name):
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
 
 __all__ = [
     "PlannerSingularity", "Trajectory", "simulate", "normalize_controls",
