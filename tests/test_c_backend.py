@@ -18,6 +18,7 @@ import warnings
 
 import numpy as np
 import pytest
+from support.ulps import function_value_sensitivity as _function_value_sensitivity
 
 from gen.emit import render_files, write_tree_atomic
 from gen.ir import PARAMETER, STATE
@@ -91,45 +92,6 @@ def _close(a, b, what, tol=RTOL, per_point=False, noise=0.0):
     if np.any(excess > 0):
         i = np.unravel_index(np.argmax(excess), excess.shape)
         pytest.fail(f"{what}: at {i} C {a[i]!r}, numpy {b[i]!r}")
-
-
-class _UlpNumpy:
-    """numpy whose sin, cos, tan and arctan2 results are moved by 4 ulp with random signs:
-    glibc's libmvec (the C batch loops) documents at most 4 ulp for these, libm (numpy) < 1.
-    Near a chart pole a kernel can cancel two such values (ρ cos 2v + ρ ≈ 2ρ cos²v at
-    v → ±π/2): a 1-ulp difference of cos(2v) then moves the result by ~1 %, and the exact
-    value (40 digits) differs from numpy's by as much as from C's."""
-
-    def __init__(self, rng):
-        self._rng = rng
-
-    def __getattr__(self, name):
-        return getattr(np, name)
-
-    def _moved(self, value):
-        return value * (1 + 4 * 2.0 ** -52 * self._rng.choice((-1, 1), np.shape(value)))
-
-    def sin(self, a):
-        return self._moved(np.sin(a))
-
-    def cos(self, a):
-        return self._moved(np.cos(a))
-
-    def tan(self, a):
-        return self._moved(np.tan(a))
-
-    def arctan2(self, a, b):
-        return self._moved(np.arctan2(a, b))
-
-
-def _function_value_sensitivity(nk, fn, args, kw, expected, rng, draws=3):
-    """Largest change of the numpy kernel when its transcendental values move by 4 ulp."""
-    real = nk.np
-    try:
-        nk.np = _UlpNumpy(rng)
-        return np.max([np.abs(fn(*args, **kw) - expected) for _ in range(draws)], axis=0)
-    finally:
-        nk.np = real
 
 
 def _arguments(name, kernel, rng, n, near=False):

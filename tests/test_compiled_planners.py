@@ -16,6 +16,7 @@ import warnings
 
 import numpy as np
 import pytest
+from support.ulps import function_value_sensitivity
 
 from gen.emit import write_tree_atomic
 from gen.pipeline import generate
@@ -147,9 +148,11 @@ def test_single_point_paths_agree_with_numpy(built, name, near):
             assert batch(*args) is batch.out and batch.out.shape == (len(X),) + ev.out.shape
             want = _numpy(nk, kernel, args, p)
             noise = 0.0
-            if near:
+            if near:  # the batch loops use libmvec: as tests/test_c_backend.py, its 4-ulp bound too
                 nudged = [a * (1 + 2.0 ** -52 * rng.choice((-1, 1), a.shape)) for a in args]
-                noise = np.nan_to_num(4 * np.abs(_numpy(nk, kernel, nudged, p) - want))
+                noise = np.nan_to_num(4 * np.abs(_numpy(nk, kernel, nudged, p) - want)
+                                      + function_value_sensitivity(nk, lambda *a: _numpy(nk, kernel, a, p), args, {},
+                                                                   want, rng))
             _close(batch.out, want, f"{kernel} count={len(X)}", "batch" if near else False, noise)
 
 
