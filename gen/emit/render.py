@@ -118,7 +118,10 @@ def _kernel_context(kernel, bodies, printer):
         "arrays": [a.name for a in kernel.args if a.role != PARAMETER],
     }
     if kernel.select is not None:
-        return {**common, "select": {"source": kernel.select[0], "columns": list(kernel.select[1])}}
+        columns = list(kernel.select[1])
+        # consecutive columns are also given as a slice: a view of the source's result, no copy
+        run = f"{columns[0]}:{columns[-1] + 1}" if columns == list(range(columns[0], columns[0] + len(columns))) else None
+        return {**common, "select": {"source": kernel.select[0], "columns": columns, "slice": run}}
     body = bodies[kernel.name]
     used = set()
     for _, e in body.temporaries:
