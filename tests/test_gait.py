@@ -252,3 +252,24 @@ def test_fingers_in_contact_keep_contact_along_a_plan_as_rigid_bodies(k):
             worst = max(worst, gap)
             assert normal < 1e-7 and frame < 1e-7, (step, f)
     assert worst < 1e-9, worst
+
+
+@pytest.mark.slow
+def test_gait_plot_draws_the_fingertip_paths_on_the_object(k, tmp_path):
+    """The 3-D panel's paths are the contact points on the object's surface (|p| = r_o for the
+    ball, whatever the state), dotted exactly where the finger is lifted."""
+    mpimg = pytest.importorskip("matplotlib.image")
+    from gen.planners.gait import contact_paths, plot_gait
+
+    plan = plan_gait(k, [0, 0, 1], np.radians(20))
+    paths = contact_paths(plan, k)
+    X = np.asarray(plan.states)
+    for f, (points, lifted) in paths.items():
+        assert points.shape == (len(plan.states), 3)
+        np.testing.assert_allclose(np.linalg.norm(points, axis=1), k.PARAMS["r_o"], rtol=1e-12)
+        assert np.array_equal(lifted, X[:, k.STATE.index(f"h_{f}")] > 0) and lifted.any() and not lifted.all()
+        assert np.ptp(points, axis=0).max() > 0.1  # the contact moves over the object
+    path = plot_gait(plan, k, tmp_path / "gait.png", "20° about z")
+    image = mpimg.imread(path)
+    assert image.shape[:2] == (650, 1300)
+    assert np.std(image[:, image.shape[1] // 2:, :3]) > 0.02  # the 3-D panel is drawn

@@ -475,15 +475,62 @@ def plan_json(plan: GaitPlan, k) -> dict:
     }
 
 
+def contact_paths(plan: GaitPlan, k, p=None) -> dict:
+    """Each finger's contact point on the object along the plan, in the object's body frame:
+    ``{finger: (points (S, 3), lifted (S,) bool)}`` over ``plan.states`` (S = steps + 1), the
+    point being where the finger touches (or, lifted, faces) the object — the generated
+    ``position_object_at_<f>`` at the finger's object coordinates."""
+    X = np.asarray(plan.states, float)
+    out = {}
+    for f in k.FINGERS:
+        points = np.asarray(getattr(k, f"position_object_at_{f}")(X, p), float)
+        out[f] = (points, X[:, k.STATE.index(f"h_{f}")] > 0)
+    return out
+
+
 def plot_gait(plan: GaitPlan, k, path, title="") -> str:
-    """The object's turned angle and each finger's gap against (step) time."""
-    from .plot import plot_plan
+    """Left: the object's turned angle and each finger's gap against (step) time; right: the
+    fingertip paths on the object in 3-D (body frame; solid in contact, dotted while lifted,
+    a dot where each starts), like Goodwine's Fig. 11."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3-D projection)
 
     t = np.concatenate([[0.0], np.cumsum([step.duration for step in plan.steps])])
     X = np.asarray(plan.states)
     iq = k.STATE.index("q_w")
     turned = [2 * np.arctan2(np.linalg.norm(quat_mul(quat_conj(plan.x0[iq:iq + 4]), x[iq:iq + 4])[1:]),
                              abs(quat_mul(quat_conj(plan.x0[iq:iq + 4]), x[iq:iq + 4])[0])) for x in X]
-    gaps = [k.STATE.index(f"h_{f}") for f in k.FINGERS]
-    columns = np.column_stack([np.degrees(turned)] + [X[:, i] for i in gaps])
-    return plot_plan(t, columns, ["turned (deg)"] + [f"h_{f}" for f in k.FINGERS], path, title)
+    fig = plt.figure(figsize=(13, 6.5))
+    grid = fig.add_gridspec(len(k.FINGERS) + 1, 2, width_ratios=(1.1, 1))
+    ax = fig.add_subplot(grid[0, 0])
+    ax.plot(t, np.degrees(turned), color="k")
+    ax.set_ylabel("turned (deg)")
+    paths = contact_paths(plan, k)
+    colours = dict(zip(k.FINGERS, ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")))
+    for row, f in enumerate(k.FINGERS, start=1):
+        ax = fig.add_subplot(grid[row, 0], sharex=ax)
+        ax.plot(t, X[:, k.STATE.index(f"h_{f}")], color=colours.get(f, "k"))
+        ax.set_ylabel(f"h_{f}")
+    ax.set_xlabel("time")
+    ax3 = fig.add_subplot(grid[:, 1], projection="3d")
+    radius = max(float(np.max(np.linalg.norm(points, axis=1))) for points, _ in paths.values())
+    u, v = np.meshgrid(np.linspace(-np.pi, np.pi, 37), np.linspace(-np.pi / 2, np.pi / 2, 19))
+    ax3.plot_wireframe(radius * np.cos(v) * np.cos(u), radius * np.cos(v) * np.sin(u), radius * np.sin(v),
+                       color="0.8", linewidth=0.4)
+    for f, (points, lifted) in paths.items():
+        colour = colours.get(f, "k")
+        touching = np.where(lifted[:, None], np.nan, points)
+        ax3.plot(*touching.T, color=colour, lw=1.2, label=f"finger {f}")
+        ax3.plot(*np.where(lifted[:, None], points, np.nan).T, color=colour, lw=0.8, ls=":")
+        ax3.scatter(*points[0], color=colour, s=25)
+    ax3.set(xlabel="x", ylabel="y", zlabel="z", title="fingertip paths on the object (body frame)")
+    ax3.set_box_aspect((1, 1, 1))
+    ax3.legend(loc="upper left", fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return str(path)
