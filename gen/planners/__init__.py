@@ -25,9 +25,12 @@ _WHERE = {
     "hall_trees": "motions", "inverse_flows": "motions", "merge_flows": "motions", "parse_tree": "motions",
     "tree_degree": "motions", "tree_label": "motions",
     "Plan": "plan", "PLANNERS": "registry",
-    "PlannerSingularity": "simulate", "Trajectory": "simulate", "normalize_controls": "simulate",
-    "simulate": "simulate",
 }
+
+
+# simulate is imported now (it needs no scipy until it integrates): the package attribute
+# `simulate` must be the function, and importing the submodule would otherwise rebind it.
+from .simulate import PlannerSingularity, Trajectory, normalize_controls, simulate  # noqa: E402
 
 
 def __getattr__(name):

@@ -34,7 +34,6 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 __all__ = ["PlannerSingularity", "Trajectory", "simulate", "normalize_controls"]
 
@@ -62,6 +61,15 @@ class PlannerSingularity(ValueError):
         self.state = state
         self.batch_index = batch_index
         self.trajectory = trajectory
+
+
+
+def _solve_ivp():
+    """scipy's solve_ivp, imported when first integrating (importing gen.planners, as every
+    `nhgen` command does to build its parser, should not cost scipy.integrate's import)."""
+    from scipy.integrate import solve_ivp
+
+    return solve_ivp
 
 
 @dataclass
@@ -413,7 +421,7 @@ def simulate(k, x0, controls, p=None, rtol=1e-11, atol=1e-12, dense=False, *, T=
         margins._rkey = None           # rates belong to one right-hand side
         t_end, t_a = t0 + duration, t0
         while True:
-            sol = solve_ivp(f, (t_a, t_end), y, method=method, rtol=rtol, atol=atol,
+            sol = _solve_ivp()(f, (t_a, t_end), y, method=method, rtol=rtol, atol=atol,
                             events=events or None, dense_output=dense, max_step=max_step)
             ts.append(sol.t)
             xs.append(sol.y.T.reshape(len(sol.t), *shape))
