@@ -99,7 +99,8 @@ def test_replanning_on_the_estimate_reaches_the_goal_on_the_true_object(loop, ca
     errors = [r["error"] for r in rounds]
     assert data["execution"]["converged"] and errors[-1] < 1e-6 and len(rounds) <= 8
     assert all(b < 0.5 * a for a, b in zip(errors, errors[1:]))
-    # the reached state is the true object's: simulate the last round's inputs independently
+    # plan.json's rounds are what the true object does: replaying the last round's inputs on
+    # the true kernels reaches the recorded state
     from gen.planners.simulate import simulate
 
     last = rounds[-1]

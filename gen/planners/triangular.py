@@ -610,8 +610,7 @@ def simulate_plan(k, x0, plan, p=None, rtol=1e-12, atol=1e-13, samples=25, input
             v_plan += lam * plan.T
             skip = (pole,) if crossing and pole is not None else ()
         traj = simulate(k, x, [(plan.T, w)], p, rtol=rtol, atol=atol, feedback=input_map or "input_map",
-                        skip_conditions=skip,
-                        watch_minima=False)
+                        skip_conditions=skip, watch_minima=False)
         pick = np.linspace(0, len(traj.t) - 1, min(samples, len(traj.t))).astype(int)[1:]
         ts += list(t0 + traj.t[pick])
         xs += list(to_physical_chart(k, traj.x[pick]) if skip else traj.x[pick])
