@@ -757,6 +757,39 @@ def cmd_gait(args) -> int:
     return EXIT_OK
 
 
+def cmd_simulate(args) -> int:
+    """Time-step a contact_dynamics spec's task (gen.planners.hybrid) and report its modes."""
+    spec = _spec_for(args, "simulate")
+    if spec is None:
+        return EXIT_BAD_INPUT
+    if spec.contact.task is None:
+        print(f"nhgen: {args.spec} has no contact_dynamics.task: nothing to simulate", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    folder, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
+    from gen.planners.hybrid import plot_simulation, simulate_task
+
+    say = _progress(args.quiet) or (lambda message: None)
+    say(f"simulating {spec.name} ({args.method})")
+    result = simulate_task(k, method=args.method, tol=args.tol)
+    out = _write_json(args.out, result.as_json(spec.name))
+    for line in result.summary(spec.name):
+        print(line)
+    print(f"simulation written to {out}")
+    if args.plot:
+        from gen.emit.write import atomic_path
+
+        with atomic_path(args.plot) as tmp:
+            plot_simulation(result, tmp, f"{spec.name}: block path and contact modes")
+        print(f"plot written to {args.plot}")
+    if result.failure:
+        print(f"nhgen: {spec.name}: simulation stopped: {result.failure}", file=sys.stderr)
+        return EXIT_FAILED
+    if max(abs(result.error)) > args.tol:
+        print(f"nhgen: {spec.name}: goal not reached within --tol {args.tol:g} m", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
 def _parents() -> dict:
     """argparse parent parsers for the options several commands share."""
     quiet = argparse.ArgumentParser(add_help=False)
@@ -970,6 +1003,27 @@ def build_parser() -> argparse.ArgumentParser:
                     help="also plot fits over N = 5, 7, 9 and lambda = 2e-5, 2e-3, 5e-2 (meridian profiles "
                          "with the data and, when known, the true surface): the trade-off of the paper's Fig. 4")
     rc.set_defaults(func=cmd_reconstruct)
+    sm = sub.add_parser("simulate", parents=[shared["kernels"], shared["quiet"]],
+                        help="time-step a contact_dynamics spec's task through its friction LCP",
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        description="Simulate SPEC's task (a 'contact_dynamics:' spec with a task) on the generated "
+                                    "kernels: every step solves the frictional LCP of v(t+dt) = K F + b with "
+                                    "Lemke's method or projected Gauss-Seidel and reports each contact's mode "
+                                    "(stick, slip+, slip-, apart); a PD law with a desired contact force drives "
+                                    "the arm. Exit 1 when a step's LCP has no answer (reported) or the final "
+                                    "(x, l) misses the goal by more than --tol.",
+                        epilog="examples:\n"
+                               "  nhgen simulate examples/push_block.yaml --plot push.png\n"
+                               "  nhgen simulate examples/push_block.yaml --method pgs --out push.json")
+    sm.add_argument("spec", metavar="SPEC")
+    sm.add_argument("--method", choices=("lemke", "pgs"), default="lemke",
+                    help="LCP solver per step: lemke (default; exact pivoting, lexicographic) or pgs")
+    sm.add_argument("--tol", type=tolerance, default=0.01, help="goal tolerance on x and l [m] (default 0.01)")
+    sm.add_argument("--out", default="simulation.json", metavar="FILE", type=output_file,
+                    help="per-step record (default simulation.json; schema nhgen.simulate/1)")
+    sm.add_argument("--plot", metavar="FILE.png", type=plot_file,
+                    help="also plot the block's path in the (x, l) plane coloured by the contact modes")
+    sm.set_defaults(func=cmd_simulate)
     return parser
 
 

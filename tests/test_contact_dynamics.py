@@ -95,13 +95,17 @@ def test_contact_rows_are_the_rates_of_the_gap_and_face_coordinate(k):
         np.testing.assert_allclose(v, k.contact_jacobian(x, p) @ nu, rtol=1e-13, atol=1e-13)
         dgap = (k.gaps(plus, p) - k.gaps(minus, p)) / (2 * eps)
         ds = (k.face_coordinates(plus, p) - k.face_coordinates(minus, p)) / (2 * eps)
-        np.testing.assert_allclose(v[:2], dgap, atol=1e-7)
-        np.testing.assert_allclose(v[2:], ds, atol=1e-7)
+        m = len(k.CONTACTS)  # hand_block, block_floor, then the joint limits q1_min, q1_max
+        assert k.CONTACTS == ("hand_block", "block_floor", "q1_min", "q1_max")
+        np.testing.assert_allclose(v[:m], dgap, atol=1e-7)
+        np.testing.assert_allclose(v[m:m + 2], ds[:2], atol=1e-7)
+        np.testing.assert_array_equal(v[m + 2:], 0.0)           # a joint limit has no tangential row
+        np.testing.assert_array_equal(v[2:4], [x[4], -x[4]])    # q1_min: +q̇1, q1_max: −q̇1
         dJ = (k.contact_jacobian(plus, p) - k.contact_jacobian(minus, p)) @ nu / (2 * eps)
         np.testing.assert_allclose(k.jdot_nu(x, p), dJ, atol=1e-7)
         J = k.contact_jacobian(x, p)
-        np.testing.assert_array_equal(k.jn(x, p), J[:2, :2])
-        np.testing.assert_array_equal(k.wt(x, p), J[2:, 2:].T)
+        np.testing.assert_array_equal(k.jn(x, p), J[:m, :2])
+        np.testing.assert_array_equal(k.wt(x, p), J[m:, 2:].T)
 
 
 def test_delassus_drift_and_step_blocks_against_numeric_linear_algebra(k):
@@ -119,7 +123,7 @@ def test_delassus_drift_and_step_blocks_against_numeric_linear_algebra(k):
         np.testing.assert_allclose(k.drift(x, tau, p), a0, rtol=1e-11, atol=1e-11)
         np.testing.assert_allclose(k.step_matrix(x, p), A * dt, rtol=1e-11, atol=1e-13)
         np.testing.assert_allclose(k.step_vector(x, tau, p), J @ x[4:] + a0 * dt, rtol=1e-11, atol=1e-11)
-        F = rng.normal(size=4)
+        F = rng.normal(size=J.shape[0])
         nu_next = x[4:] + dt * np.linalg.solve(M, force + J.T @ F)
         np.testing.assert_allclose(k.velocity_update(x, tau, F, p), nu_next, rtol=1e-11, atol=1e-11)
         # eq. (49): the contact velocity after the update is K F + b, up to the J̇ν Δt² of J(t+Δt)
@@ -133,7 +137,7 @@ def test_casadi_kernels_agree_with_numpy(k):
     c = load_kernels(FOLDER, "casadi")
     rng = np.random.default_rng(3)
     p = _p(k)
-    x, tau, F = _random_state(rng), rng.normal(size=2), rng.normal(size=4)
+    x, tau, F = _random_state(rng), rng.normal(size=2), rng.normal(size=2 * len(k.CONTACTS))
     for name, args in [("mass_matrix", (x,)), ("bias", (x,)), ("delassus", (x,)), ("drift", (x, tau)),
                        ("step_vector", (x, tau)), ("velocity_update", (x, tau, F)), ("hand", (x,))]:
         a = np.asarray(getattr(k, name)(*args, p))

@@ -32,8 +32,8 @@ def build_module(spec, progress=None, force=False):
     n = len(arm.links) if arm else 0
     constants = {
         "CONTACTS": model.contacts,
-        "CONTACT_KINDS": tuple(c.kind for c in problem.contacts),
-        "MU": tuple(s.name for s in model.mu),
+        "CONTACT_KINDS": model.kinds,
+        "MU": tuple(None if s is None else s.name for s in model.mu),
         "FACE_LENGTH": model.face_length,
         "N_ARM": n,
         "BODY_STATE": tuple(s.name for s in model.xi[n:]),

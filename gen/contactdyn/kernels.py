@@ -15,7 +15,9 @@ only with an arm), ``F`` (auxiliary: contact forces ``(F_n1…F_nm, F_t1…F_tm)
 - with an arm: ``hand(x, p)`` (tip x, y, ẋ, ẏ), ``hand_jacobian(x, p)`` (2, n),
   ``arm_gravity(x, p)`` G(q) (n)
 
-Module constants: ``CONTACTS`` (names), ``CONTACT_KINDS``, ``MU`` (the μ parameter names),
+Module constants: ``CONTACTS`` (names; the spec's contacts, then the joint limits),
+``CONTACT_KINDS`` (``hand_on_face``, ``body_on_ground``, ``joint_limit``), ``MU`` (the μ
+parameter names; None for a joint limit),
 ``FACE_LENGTH`` (per contact; 0: unbounded), ``N_ARM``, ``BODY_STATE`` (the body's
 coordinates), ``DT`` (the Δt parameter's name), ``Q_MIN``/``Q_MAX``/``TAU_MIN``/``TAU_MAX``
 (None: no limit), ``TASK`` (the spec's task as a dict, or None).

@@ -16,6 +16,8 @@ A positive ``F_nk`` pushes the contact apart; ``F_tk`` acts along ``t_k`` on the
 * ``hand_on_face``: the arm's tip ``p(q)`` on a face of the box (outward normal ``n``):
   ``v_rel = J_tip q̇ − (ẋ_o, ẏ_o)``; gap ``n·(p − c_o) − half size``; face coordinate
   ``s = t·(p − c_o) + half length`` in ``[0, face length]`` (the notes' l for the top face).
+* joint limits ``q_min ≤ q_j ≤ q_max`` (contacts ``q<j>_min``, ``q<j>_max``, μ = 0): the
+  normal row is ``±q̇_j``, the tangential row zero, the gap ``±(q_j − bound)``.
 * ``body_on_ground``: the body's lowest point ``c_o − d n`` on the line ``n·p = height·cos α``
   (d = h/2 for a box, r for a disc): ``v_rel = v_o + θ̇ ẑ × (−d n)``; gap ``n·c_o − c − d``.
 
@@ -65,7 +67,8 @@ class ContactModel:
     arm_gravity: sympy.Matrix | None
     dt: sympy.Symbol
     contacts: tuple
-    mu: tuple
+    mu: tuple  # the μ parameter of each contact (None: a joint limit, frictionless)
+    kinds: tuple
 
     @property
     def N(self) -> int:
@@ -181,6 +184,19 @@ def contact_model(problem) -> ContactModel:
         vt.append((tangent.T * rel)[0])
         mus.append(mu)
         names.append(c.name)
+    if problem.arm is not None:  # joint limits: frictionless one-sided constraints on q_j
+        for j in range(n):
+            for side, bound, sign in (("min", problem.arm.q_min[j], 1), ("max", problem.arm.q_max[j], -1)):
+                if bound is None:
+                    continue
+                limit = _param(params, f"q{j + 1}_{side}", bound)
+                vn.append(sign * qd[j])
+                vt.append(sympy.S.Zero)
+                gaps.append(sign * (q[j] - limit))
+                face.append(q[j])
+                lengths.append(0.0)
+                mus.append(None)
+                names.append(f"q{j + 1}_{side}")
     v = sympy.Matrix(vn + vt)
     J = v.jacobian(sympy.Matrix(nu))
     Jnu = J * sympy.Matrix(nu)
@@ -193,4 +209,5 @@ def contact_model(problem) -> ContactModel:
     gq = arm.G if n else None
     return ContactModel(n, nb, xi, nu, tau, F, params, tuple(definitions), M, Minv, h, J, Jdot_nu,
                         sympy.Matrix(gaps), sympy.Matrix(face), tuple(lengths), hand, Jtip, gq, dt,
-                        tuple(names), tuple(mus))
+                        tuple(names), tuple(mus), tuple(c.kind for c in problem.contacts)
+                        + ("joint_limit",) * (len(names) - len(problem.contacts)))

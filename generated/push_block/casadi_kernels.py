@@ -23,34 +23,34 @@ import numpy as np
 
 STATE = ('q1', 'q2', 'x_o', 'y_o', 'qd1', 'qd2', 'xd_o', 'yd_o')
 INPUTS = ('tau1', 'tau2')
-PARAMS = {'l1': 1.0, 'm1': 1.0, 'c1': 0.5, 'I1': 0.08333333333333333, 'b1': 0.0, 'l2': 1.0, 'm2': 1.0, 'c2': 0.5, 'I2': 0.08333333333333333, 'b2': 0.0, 'g': 9.81, 'm_o': 1.0, 'w_o': 0.336, 'h_o': 0.336, 'f_x': 0.0, 'f_y': 0.0, 'mu_hand_block': 0.6, 'mu_block_floor': 0.2, 'alpha_block_floor': 0.0, 'y0_block_floor': 0.0, 'dt': 0.02}
+PARAMS = {'l1': 1.0, 'm1': 1.0, 'c1': 0.5, 'I1': 0.08333333333333333, 'b1': 0.0, 'l2': 1.0, 'm2': 1.0, 'c2': 0.5, 'I2': 0.08333333333333333, 'b2': 0.0, 'g': 9.81, 'm_o': 1.0, 'w_o': 0.336, 'h_o': 0.336, 'f_x': 0.0, 'f_y': 0.0, 'mu_hand_block': 0.6, 'mu_block_floor': 0.2, 'alpha_block_floor': 0.0, 'y0_block_floor': 0.0, 'q1_min': 0.0, 'q1_max': 1.6, 'dt': 0.02}
 KERNELS = ('mass_matrix', 'bias', 'contact_jacobian', 'jn', 'jt', 'wn', 'wt', 'contact_velocity', 'jdot_nu', 'delassus', 'drift', 'step_matrix', 'step_vector', 'velocity_update', 'gaps', 'face_coordinates', 'hand', 'hand_jacobian', 'arm_gravity')
 # kernel: (output shape as the numpy backend returns it per point, index of the parameter argument or None)
 LAYOUT = {
     "mass_matrix": ((4, 4), 1),
     "bias": ((4,), 1),
-    "contact_jacobian": ((4, 4), 1),
-    "jn": ((2, 2), 1),
-    "jt": ((2, 2), 1),
-    "wn": ((2, 2), 1),
-    "wt": ((2, 2), 1),
-    "contact_velocity": ((4,), 1),
-    "jdot_nu": ((4,), 1),
-    "delassus": ((4, 4), 1),
-    "drift": ((4,), 2),
-    "step_matrix": ((4, 4), 1),
-    "step_vector": ((4,), 2),
+    "contact_jacobian": ((8, 4), 1),
+    "jn": ((4, 2), 1),
+    "jt": ((4, 2), 1),
+    "wn": ((2, 4), 1),
+    "wt": ((2, 4), 1),
+    "contact_velocity": ((8,), 1),
+    "jdot_nu": ((8,), 1),
+    "delassus": ((8, 8), 1),
+    "drift": ((8,), 2),
+    "step_matrix": ((8, 8), 1),
+    "step_vector": ((8,), 2),
     "velocity_update": ((4,), 3),
-    "gaps": ((2,), 1),
-    "face_coordinates": ((2,), 1),
+    "gaps": ((4,), 1),
+    "face_coordinates": ((4,), 1),
     "hand": ((4,), 1),
     "hand_jacobian": ((2, 2), 1),
     "arm_gravity": ((2,), 1),
 }
-CONTACTS = ('hand_block', 'block_floor')
-CONTACT_KINDS = ('hand_on_face', 'body_on_ground')
-MU = ('mu_hand_block', 'mu_block_floor')
-FACE_LENGTH = (0.336, 0.0)
+CONTACTS = ('hand_block', 'block_floor', 'q1_min', 'q1_max')
+CONTACT_KINDS = ('hand_on_face', 'body_on_ground', 'joint_limit', 'joint_limit')
+MU = ('mu_hand_block', 'mu_block_floor', None, None)
+FACE_LENGTH = (0.336, 0.0, 0.0, 0.0)
 N_ARM = 2
 BODY_STATE = ('x_o', 'y_o')
 DT = 'dt'
@@ -63,14 +63,14 @@ TASK = {'arm': (1.0471975511965979, -1.5707963267948966, 0.0, 0.0), 'body': (1.4
 
 
 def default_params():
-    """The PARAMS defaults as a column DM, shape (21, 1)."""
+    """The PARAMS defaults as a column DM, shape (23, 1)."""
     return ca.DM(list(PARAMS.values()))
 
 
 def _build_mass_matrix():
     """Mass matrix M = diag(M_q, m_o, m_o[, I_o]) (eq. (41)–(42)). Shape (..., 4, 4)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q2 = x[1]
     l1 = p[0]
     m1 = p[1]
@@ -116,7 +116,7 @@ mass_matrix = _build_mass_matrix()
 def _build_bias():
     """Bias h = (C q̇ + G + Γ, −f_x, m_o g − f_y[, 0]): M ν̇ + h = τ̄ + Jᵀ F. Shape (..., 4)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     qd1 = x[4]
@@ -150,9 +150,9 @@ bias = _build_bias()
 
 
 def _build_contact_jacobian():
-    """Contact Jacobian J = [[J_n, W_nᵀ], [J_t, W_tᵀ]] (eq. (46)): rows normal then tangential velocities of the contacts, columns ν. Shape (..., 4, 4)."""
+    """Contact Jacobian J = [[J_n, W_nᵀ], [J_t, W_tᵀ]] (eq. (46)): rows normal then tangential velocities of the contacts, columns ν. Shape (..., 8, 4)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     l1 = p[0]
@@ -163,7 +163,7 @@ def _build_contact_jacobian():
     _t2 = ca.sin(alpha_block_floor)
     _t3 = ca.cos(alpha_block_floor)
     _t4 = l2*ca.sin(_t0)
-    out = ca.SX.zeros(4, 4)
+    out = ca.SX.zeros(8, 4)
     out[0, 0] = _t1 + l1*ca.cos(q1)
     out[0, 1] = _t1
     out[0, 2] = 0
@@ -172,14 +172,30 @@ def _build_contact_jacobian():
     out[1, 1] = 0
     out[1, 2] = -_t2
     out[1, 3] = _t3
-    out[2, 0] = -_t4 - l1*ca.sin(q1)
-    out[2, 1] = -_t4
-    out[2, 2] = -1
+    out[2, 0] = 1
+    out[2, 1] = 0
+    out[2, 2] = 0
     out[2, 3] = 0
-    out[3, 0] = 0
+    out[3, 0] = -1
     out[3, 1] = 0
-    out[3, 2] = _t3
-    out[3, 3] = _t2
+    out[3, 2] = 0
+    out[3, 3] = 0
+    out[4, 0] = -_t4 - l1*ca.sin(q1)
+    out[4, 1] = -_t4
+    out[4, 2] = -1
+    out[4, 3] = 0
+    out[5, 0] = 0
+    out[5, 1] = 0
+    out[5, 2] = _t3
+    out[5, 3] = _t2
+    out[6, 0] = 0
+    out[6, 1] = 0
+    out[6, 2] = 0
+    out[6, 3] = 0
+    out[7, 0] = 0
+    out[7, 1] = 0
+    out[7, 2] = 0
+    out[7, 3] = 0
     return ca.Function("contact_jacobian", [x, p], [out],
                        ["x", "p"], ["J"])
 
@@ -188,19 +204,23 @@ contact_jacobian = _build_contact_jacobian()
 
 
 def _build_jn():
-    """Arm part of the normal rows of J. Shape (..., 2, 2)."""
+    """Arm part of the normal rows of J. Shape (..., 4, 2)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     l1 = p[0]
     l2 = p[5]
     _t0 = l2*ca.cos(q1 + q2)
-    out = ca.SX.zeros(2, 2)
+    out = ca.SX.zeros(4, 2)
     out[0, 0] = _t0 + l1*ca.cos(q1)
     out[0, 1] = _t0
     out[1, 0] = 0
     out[1, 1] = 0
+    out[2, 0] = 1
+    out[2, 1] = 0
+    out[3, 0] = -1
+    out[3, 1] = 0
     return ca.Function("jn", [x, p], [out],
                        ["x", "p"], ["J_n"])
 
@@ -209,19 +229,23 @@ jn = _build_jn()
 
 
 def _build_jt():
-    """Arm part of the tangential rows of J. Shape (..., 2, 2)."""
+    """Arm part of the tangential rows of J. Shape (..., 4, 2)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     l1 = p[0]
     l2 = p[5]
     _t0 = l2*ca.sin(q1 + q2)
-    out = ca.SX.zeros(2, 2)
+    out = ca.SX.zeros(4, 2)
     out[0, 0] = -_t0 - l1*ca.sin(q1)
     out[0, 1] = -_t0
     out[1, 0] = 0
     out[1, 1] = 0
+    out[2, 0] = 0
+    out[2, 1] = 0
+    out[3, 0] = 0
+    out[3, 1] = 0
     return ca.Function("jt", [x, p], [out],
                        ["x", "p"], ["J_t"])
 
@@ -230,15 +254,19 @@ jt = _build_jt()
 
 
 def _build_wn():
-    """Body part of the normal rows, transposed (eq. (43)). Shape (..., 2, 2)."""
+    """Body part of the normal rows, transposed (eq. (43)). Shape (..., 2, 4)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     alpha_block_floor = p[18]
-    out = ca.SX.zeros(2, 2)
+    out = ca.SX.zeros(2, 4)
     out[0, 0] = 0
     out[0, 1] = -ca.sin(alpha_block_floor)
+    out[0, 2] = 0
+    out[0, 3] = 0
     out[1, 0] = -1
     out[1, 1] = ca.cos(alpha_block_floor)
+    out[1, 2] = 0
+    out[1, 3] = 0
     return ca.Function("wn", [x, p], [out],
                        ["x", "p"], ["W_n"])
 
@@ -247,15 +275,19 @@ wn = _build_wn()
 
 
 def _build_wt():
-    """Body part of the tangential rows, transposed (eq. (43)). Shape (..., 2, 2)."""
+    """Body part of the tangential rows, transposed (eq. (43)). Shape (..., 2, 4)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     alpha_block_floor = p[18]
-    out = ca.SX.zeros(2, 2)
+    out = ca.SX.zeros(2, 4)
     out[0, 0] = -1
     out[0, 1] = ca.cos(alpha_block_floor)
+    out[0, 2] = 0
+    out[0, 3] = 0
     out[1, 0] = 0
     out[1, 1] = ca.sin(alpha_block_floor)
+    out[1, 2] = 0
+    out[1, 3] = 0
     return ca.Function("wt", [x, p], [out],
                        ["x", "p"], ["W_t"])
 
@@ -264,9 +296,9 @@ wt = _build_wt()
 
 
 def _build_contact_velocity():
-    """Contact velocities v = J ν (normal, then tangential). Shape (..., 4)."""
+    """Contact velocities v = J ν (normal, then tangential). Shape (..., 8)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     qd1 = x[4]
@@ -281,11 +313,15 @@ def _build_contact_velocity():
     _t2 = ca.sin(alpha_block_floor)
     _t3 = ca.cos(alpha_block_floor)
     _t4 = l2*ca.sin(_t0)
-    out = ca.SX.zeros(4)
+    out = ca.SX.zeros(8)
     out[0] = _t1*qd2 + qd1*(_t1 + l1*ca.cos(q1)) - yd_o
     out[1] = -_t2*xd_o + _t3*yd_o
-    out[2] = -_t4*qd2 + qd1*(-_t4 - l1*ca.sin(q1)) - xd_o
-    out[3] = _t2*yd_o + _t3*xd_o
+    out[2] = qd1
+    out[3] = -qd1
+    out[4] = -_t4*qd2 + qd1*(-_t4 - l1*ca.sin(q1)) - xd_o
+    out[5] = _t2*yd_o + _t3*xd_o
+    out[6] = 0
+    out[7] = 0
     return ca.Function("contact_velocity", [x, p], [out],
                        ["x", "p"], ["v"])
 
@@ -294,9 +330,9 @@ contact_velocity = _build_contact_velocity()
 
 
 def _build_jdot_nu():
-    """J̇ ν, the velocity-product term of a₀. Shape (..., 4)."""
+    """J̇ ν, the velocity-product term of a₀. Shape (..., 8)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     qd1 = x[4]
@@ -310,11 +346,15 @@ def _build_jdot_nu():
     _t4 = qd2**2
     _t5 = 2*qd1*qd2
     _t6 = l2*ca.cos(_t2)
-    out = ca.SX.zeros(4)
+    out = ca.SX.zeros(8)
     out[0] = -_t0*_t3 - _t1*ca.sin(q1) - _t3*_t4 - _t3*_t5
     out[1] = 0
-    out[2] = -_t0*_t6 - _t1*ca.cos(q1) - _t4*_t6 - _t5*_t6
+    out[2] = 0
     out[3] = 0
+    out[4] = -_t0*_t6 - _t1*ca.cos(q1) - _t4*_t6 - _t5*_t6
+    out[5] = 0
+    out[6] = 0
+    out[7] = 0
     return ca.Function("jdot_nu", [x, p], [out],
                        ["x", "p"], ["Jdot_nu"])
 
@@ -323,9 +363,9 @@ jdot_nu = _build_jdot_nu()
 
 
 def _build_delassus():
-    """Delassus matrix A = J M⁻¹ Jᵀ (eq. (47)). Shape (..., 4, 4)."""
+    """Delassus matrix A = J M⁻¹ Jᵀ (eq. (47)). Shape (..., 8, 8)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     l1 = p[0]
@@ -346,40 +386,91 @@ def _build_delassus():
     _t6 = _t5 + l1*ca.cos(q1)
     _t9 = ca.cos(alpha_block_floor)
     _t10 = -_t3*_t9
-    _t11 = l2*ca.sin(_t4)
-    _t12 = -_t11 - l1*ca.sin(q1)
-    _t13 = ca.sin(alpha_block_floor)
-    _t14 = _t13*_t3
-    _t15 = -_t14
-    _t16 = _t13**2*_t3 + _t3*_t9**2
+    _t12 = l2*ca.sin(_t4)
+    _t13 = -_t12 - l1*ca.sin(q1)
+    _t14 = ca.sin(alpha_block_floor)
+    _t15 = _t14*_t3
+    _t16 = -_t15
+    _t17 = _t14**2*_t3 + _t3*_t9**2
     Mq_1_1 = I1 + 2*_t0 + _t1 + c1**2*m1 + l1**2*m2
     Mq_1_2 = _t0 + _t1
     Mq_2_2 = _t1
     _t2 = 1/(Mq_1_1*Mq_2_2 - Mq_1_2**2)
     Mqi_1_1 = Mq_2_2*_t2
+    _t18 = -Mqi_1_1
     Mqi_1_2 = -Mq_1_2*_t2
     _t8 = Mqi_1_1*_t6 + Mqi_1_2*_t5
-    _t18 = Mqi_1_1*_t12 - Mqi_1_2*_t11
+    _t11 = -_t8
+    _t19 = Mqi_1_1*_t13 - Mqi_1_2*_t12
+    _t20 = -_t19
     Mqi_2_2 = Mq_1_1*_t2
     _t7 = Mqi_1_2*_t6 + Mqi_2_2*_t5
-    _t17 = Mqi_1_2*_t12 - Mqi_2_2*_t11
-    out = ca.SX.zeros(4, 4)
+    _t21 = Mqi_1_2*_t13 - Mqi_2_2*_t12
+    out = ca.SX.zeros(8, 8)
     out[0, 0] = _t3 + _t5*_t7 + _t6*_t8
     out[0, 1] = _t10
-    out[0, 2] = -_t11*_t7 + _t12*_t8
-    out[0, 3] = _t15
+    out[0, 2] = _t8
+    out[0, 3] = _t11
+    out[0, 4] = -_t12*_t7 + _t13*_t8
+    out[0, 5] = _t16
+    out[0, 6] = 0
+    out[0, 7] = 0
     out[1, 0] = _t10
-    out[1, 1] = _t16
-    out[1, 2] = _t14
+    out[1, 1] = _t17
+    out[1, 2] = 0
     out[1, 3] = 0
-    out[2, 0] = _t17*_t5 + _t18*_t6
-    out[2, 1] = _t14
-    out[2, 2] = -_t11*_t17 + _t12*_t18 + _t3
-    out[2, 3] = _t10
-    out[3, 0] = _t15
+    out[1, 4] = _t15
+    out[1, 5] = 0
+    out[1, 6] = 0
+    out[1, 7] = 0
+    out[2, 0] = _t8
+    out[2, 1] = 0
+    out[2, 2] = Mqi_1_1
+    out[2, 3] = _t18
+    out[2, 4] = _t19
+    out[2, 5] = 0
+    out[2, 6] = 0
+    out[2, 7] = 0
+    out[3, 0] = _t11
     out[3, 1] = 0
-    out[3, 2] = _t10
-    out[3, 3] = _t16
+    out[3, 2] = _t18
+    out[3, 3] = Mqi_1_1
+    out[3, 4] = _t20
+    out[3, 5] = 0
+    out[3, 6] = 0
+    out[3, 7] = 0
+    out[4, 0] = _t19*_t6 + _t21*_t5
+    out[4, 1] = _t15
+    out[4, 2] = _t19
+    out[4, 3] = _t20
+    out[4, 4] = -_t12*_t21 + _t13*_t19 + _t3
+    out[4, 5] = _t10
+    out[4, 6] = 0
+    out[4, 7] = 0
+    out[5, 0] = _t16
+    out[5, 1] = 0
+    out[5, 2] = 0
+    out[5, 3] = 0
+    out[5, 4] = _t10
+    out[5, 5] = _t17
+    out[5, 6] = 0
+    out[5, 7] = 0
+    out[6, 0] = 0
+    out[6, 1] = 0
+    out[6, 2] = 0
+    out[6, 3] = 0
+    out[6, 4] = 0
+    out[6, 5] = 0
+    out[6, 6] = 0
+    out[6, 7] = 0
+    out[7, 0] = 0
+    out[7, 1] = 0
+    out[7, 2] = 0
+    out[7, 3] = 0
+    out[7, 4] = 0
+    out[7, 5] = 0
+    out[7, 6] = 0
+    out[7, 7] = 0
     return ca.Function("delassus", [x, p], [out],
                        ["x", "p"], ["A"])
 
@@ -388,10 +479,10 @@ delassus = _build_delassus()
 
 
 def _build_drift():
-    """a₀ = J M⁻¹ (τ̄ − h) + J̇ ν (eq. (48)): a = A F + a₀. Shape (..., 4)."""
+    """a₀ = J M⁻¹ (τ̄ − h) + J̇ ν (eq. (48)): a = A F + a₀. Shape (..., 8)."""
     x = ca.SX.sym("x", 8)
     u = ca.SX.sym("u", 2)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     qd1 = x[4]
@@ -447,11 +538,15 @@ def _build_drift():
     _t24 = Mqi_1_1*_t21 + Mqi_1_2*_t18
     Mqi_2_2 = Mq_1_1*_t3
     _t22 = Mqi_1_2*_t21 + Mqi_2_2*_t18
-    out = ca.SX.zeros(4)
+    out = ca.SX.zeros(8)
     out[0] = -_t12 + _t13*_t22*l2 + _t24*(_t20 + _t23) - _t4*_t5 - _t4*_t7 - _t7*_t8 - _t7*_t9
     out[1] = _t10*_t11*_t27 - _t25*_t26
-    out[2] = -_t20*_t4 - _t22*_t7 - _t23*_t4 - _t23*_t8 - _t23*_t9 + _t24*(-_t5 - _t7) - _t26
-    out[3] = _t12*_t25 + _t26*_t27
+    out[2] = _t24
+    out[3] = -_t24
+    out[4] = -_t20*_t4 - _t22*_t7 - _t23*_t4 - _t23*_t8 - _t23*_t9 + _t24*(-_t5 - _t7) - _t26
+    out[5] = _t12*_t25 + _t26*_t27
+    out[6] = 0
+    out[7] = 0
     return ca.Function("drift", [x, u, p], [out],
                        ["x", "u", "p"], ["a0"])
 
@@ -460,9 +555,9 @@ drift = _build_drift()
 
 
 def _build_step_matrix():
-    """K = A Δt (eq. (49)). Shape (..., 4, 4)."""
+    """K = A Δt (eq. (49)). Shape (..., 8, 8)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     l1 = p[0]
@@ -475,7 +570,7 @@ def _build_step_matrix():
     I2 = p[8]
     m_o = p[11]
     alpha_block_floor = p[18]
-    dt = p[20]
+    dt = p[22]
     _t0 = c2*l1*m2*ca.cos(q2)
     _t1 = I2 + c2**2*m2
     _t3 = 1/(m_o)
@@ -485,40 +580,94 @@ def _build_step_matrix():
     _t9 = ca.cos(alpha_block_floor)
     _t10 = _t3*dt
     _t11 = -_t10*_t9
-    _t12 = l2*ca.sin(_t4)
-    _t13 = -_t12 - l1*ca.sin(q1)
-    _t14 = ca.sin(alpha_block_floor)
-    _t15 = _t10*_t14
-    _t16 = -_t15
-    _t17 = dt*(_t14**2*_t3 + _t3*_t9**2)
+    _t14 = l2*ca.sin(_t4)
+    _t15 = -_t14 - l1*ca.sin(q1)
+    _t16 = ca.sin(alpha_block_floor)
+    _t17 = _t10*_t16
+    _t18 = -_t17
+    _t19 = dt*(_t16**2*_t3 + _t3*_t9**2)
     Mq_1_1 = I1 + 2*_t0 + _t1 + c1**2*m1 + l1**2*m2
     Mq_1_2 = _t0 + _t1
     Mq_2_2 = _t1
     _t2 = 1/(Mq_1_1*Mq_2_2 - Mq_1_2**2)
     Mqi_1_1 = Mq_2_2*_t2
+    _t20 = Mqi_1_1*dt
+    _t21 = -_t20
     Mqi_1_2 = -Mq_1_2*_t2
     _t8 = Mqi_1_1*_t6 + Mqi_1_2*_t5
-    _t19 = Mqi_1_1*_t13 - Mqi_1_2*_t12
+    _t12 = _t8*dt
+    _t13 = -_t8*dt
+    _t22 = Mqi_1_1*_t15 - Mqi_1_2*_t14
+    _t23 = _t22*dt
+    _t24 = -_t22*dt
     Mqi_2_2 = Mq_1_1*_t2
     _t7 = Mqi_1_2*_t6 + Mqi_2_2*_t5
-    _t18 = Mqi_1_2*_t13 - Mqi_2_2*_t12
-    out = ca.SX.zeros(4, 4)
+    _t25 = Mqi_1_2*_t15 - Mqi_2_2*_t14
+    out = ca.SX.zeros(8, 8)
     out[0, 0] = dt*(_t3 + _t5*_t7 + _t6*_t8)
     out[0, 1] = _t11
-    out[0, 2] = dt*(-_t12*_t7 + _t13*_t8)
-    out[0, 3] = _t16
+    out[0, 2] = _t12
+    out[0, 3] = _t13
+    out[0, 4] = dt*(-_t14*_t7 + _t15*_t8)
+    out[0, 5] = _t18
+    out[0, 6] = 0
+    out[0, 7] = 0
     out[1, 0] = _t11
-    out[1, 1] = _t17
-    out[1, 2] = _t15
+    out[1, 1] = _t19
+    out[1, 2] = 0
     out[1, 3] = 0
-    out[2, 0] = dt*(_t18*_t5 + _t19*_t6)
-    out[2, 1] = _t15
-    out[2, 2] = dt*(-_t12*_t18 + _t13*_t19 + _t3)
-    out[2, 3] = _t11
-    out[3, 0] = _t16
+    out[1, 4] = _t17
+    out[1, 5] = 0
+    out[1, 6] = 0
+    out[1, 7] = 0
+    out[2, 0] = _t12
+    out[2, 1] = 0
+    out[2, 2] = _t20
+    out[2, 3] = _t21
+    out[2, 4] = _t23
+    out[2, 5] = 0
+    out[2, 6] = 0
+    out[2, 7] = 0
+    out[3, 0] = _t13
     out[3, 1] = 0
-    out[3, 2] = _t11
-    out[3, 3] = _t17
+    out[3, 2] = _t21
+    out[3, 3] = _t20
+    out[3, 4] = _t24
+    out[3, 5] = 0
+    out[3, 6] = 0
+    out[3, 7] = 0
+    out[4, 0] = dt*(_t22*_t6 + _t25*_t5)
+    out[4, 1] = _t17
+    out[4, 2] = _t23
+    out[4, 3] = _t24
+    out[4, 4] = dt*(-_t14*_t25 + _t15*_t22 + _t3)
+    out[4, 5] = _t11
+    out[4, 6] = 0
+    out[4, 7] = 0
+    out[5, 0] = _t18
+    out[5, 1] = 0
+    out[5, 2] = 0
+    out[5, 3] = 0
+    out[5, 4] = _t11
+    out[5, 5] = _t19
+    out[5, 6] = 0
+    out[5, 7] = 0
+    out[6, 0] = 0
+    out[6, 1] = 0
+    out[6, 2] = 0
+    out[6, 3] = 0
+    out[6, 4] = 0
+    out[6, 5] = 0
+    out[6, 6] = 0
+    out[6, 7] = 0
+    out[7, 0] = 0
+    out[7, 1] = 0
+    out[7, 2] = 0
+    out[7, 3] = 0
+    out[7, 4] = 0
+    out[7, 5] = 0
+    out[7, 6] = 0
+    out[7, 7] = 0
     return ca.Function("step_matrix", [x, p], [out],
                        ["x", "p"], ["K"])
 
@@ -527,10 +676,10 @@ step_matrix = _build_step_matrix()
 
 
 def _build_step_vector():
-    """b = v + a₀ Δt (eq. (49)): v(t + Δt) = K F + b. Shape (..., 4)."""
+    """b = v + a₀ Δt (eq. (49)): v(t + Δt) = K F + b. Shape (..., 8)."""
     x = ca.SX.sym("x", 8)
     u = ca.SX.sym("u", 2)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     qd1 = x[4]
@@ -554,7 +703,7 @@ def _build_step_vector():
     f_x = p[14]
     f_y = p[15]
     alpha_block_floor = p[18]
-    dt = p[20]
+    dt = p[22]
     _t0 = c2*l1*m2
     _t1 = _t0*ca.cos(q2)
     _t2 = I2 + c2**2*m2
@@ -593,11 +742,15 @@ def _build_step_vector():
     _t27 = Mqi_1_1*_t25 + Mqi_1_2*_t24
     Mqi_2_2 = Mq_1_1*_t3
     _t26 = Mqi_1_2*_t25 + Mqi_2_2*_t24
-    out = ca.SX.zeros(4)
+    out = ca.SX.zeros(8)
     out[0] = _t10*qd1 + _t7 + dt*(_t10*_t27 - _t11*_t12 - _t11*_t13 - _t13*_t14 - _t15*_t16 - _t19 + _t26*_t5*l2) - yd_o
     out[1] = _t28*yd_o - _t29*xd_o + dt*(_t17*_t18*_t28 - _t29*_t30)
-    out[2] = -_t15 + _t31*qd1 + dt*(-_t11*_t6 - _t11*_t9 - _t13*_t26 - _t14*_t6 - _t16*_t7 + _t27*_t31 - _t30) - xd_o
-    out[3] = _t28*xd_o + _t29*yd_o + dt*(_t19*_t29 + _t28*_t30)
+    out[2] = _t27*dt + qd1
+    out[3] = -_t27*dt - qd1
+    out[4] = -_t15 + _t31*qd1 + dt*(-_t11*_t6 - _t11*_t9 - _t13*_t26 - _t14*_t6 - _t16*_t7 + _t27*_t31 - _t30) - xd_o
+    out[5] = _t28*xd_o + _t29*yd_o + dt*(_t19*_t29 + _t28*_t30)
+    out[6] = 0
+    out[7] = 0
     return ca.Function("step_vector", [x, u, p], [out],
                        ["x", "u", "p"], ["b"])
 
@@ -609,8 +762,8 @@ def _build_velocity_update():
     """ν(t + Δt) = ν + Δt M⁻¹ (τ̄ − h + Jᵀ F). Shape (..., 4)."""
     x = ca.SX.sym("x", 8)
     u = ca.SX.sym("u", 2)
-    F = ca.SX.sym("F", 4)
-    p = ca.SX.sym("p", 21)
+    F = ca.SX.sym("F", 8)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     qd1 = x[4]
@@ -621,8 +774,10 @@ def _build_velocity_update():
     tau2 = u[1]
     Fn_hand_block = F[0]
     Fn_block_floor = F[1]
-    Ft_hand_block = F[2]
-    Ft_block_floor = F[3]
+    Fn_q1_min = F[2]
+    Fn_q1_max = F[3]
+    Ft_hand_block = F[4]
+    Ft_block_floor = F[5]
     l1 = p[0]
     m1 = p[1]
     c1 = p[2]
@@ -638,7 +793,7 @@ def _build_velocity_update():
     f_x = p[14]
     f_y = p[15]
     alpha_block_floor = p[18]
-    dt = p[20]
+    dt = p[22]
     _t0 = c2*l1*m2
     _t1 = _t0*ca.cos(q2)
     _t2 = I2 + c2**2*m2
@@ -652,7 +807,7 @@ def _build_velocity_update():
     _t11 = ca.cos(q1)
     _t12 = _t9*qd1
     _t13 = _t11*l1
-    _t14 = Fn_hand_block*(_t13 + _t6*l2) + Ft_hand_block*(-_t5 - l1*ca.sin(q1)) - _t11*c1*g*m1 + _t12*qd2 - _t8*(_t13 + _t7) - b1*qd1 - qd2*(-_t12 - _t9*qd2) + tau1
+    _t14 = Fn_hand_block*(_t13 + _t6*l2) - Fn_q1_max + Fn_q1_min + Ft_hand_block*(-_t5 - l1*ca.sin(q1)) - _t11*c1*g*m1 + _t12*qd2 - _t8*(_t13 + _t7) - b1*qd1 - qd2*(-_t12 - _t9*qd2) + tau1
     _t15 = ca.sin(alpha_block_floor)
     _t16 = ca.cos(alpha_block_floor)
     _t17 = dt/m_o
@@ -676,9 +831,9 @@ velocity_update = _build_velocity_update()
 
 
 def _build_gaps():
-    """Signed normal distance of each contact (> 0: apart). Shape (..., 2)."""
+    """Signed normal distance of each contact (> 0: apart). Shape (..., 4)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     x_o = x[2]
@@ -688,11 +843,15 @@ def _build_gaps():
     h_o = p[13]
     alpha_block_floor = p[18]
     y0_block_floor = p[19]
+    q1_min = p[20]
+    q1_max = p[21]
     _t0 = (1/2)*h_o
     _t1 = ca.cos(alpha_block_floor)
-    out = ca.SX.zeros(2)
+    out = ca.SX.zeros(4)
     out[0] = -_t0 + l1*ca.sin(q1) + l2*ca.sin(q1 + q2) - y_o
     out[1] = -_t0 - _t1*y0_block_floor + _t1*y_o - x_o*ca.sin(alpha_block_floor)
+    out[2] = q1 - q1_min
+    out[3] = -q1 + q1_max
     return ca.Function("gaps", [x, p], [out],
                        ["x", "p"], ["gap"])
 
@@ -701,9 +860,9 @@ gaps = _build_gaps()
 
 
 def _build_face_coordinates():
-    """Position of each contact along its face (hand_on_face: in [0, FACE_LENGTH]) or the ground. Shape (..., 2)."""
+    """Position of each contact along its face (hand_on_face: in [0, FACE_LENGTH]) or the ground. Shape (..., 4)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     x_o = x[2]
@@ -712,9 +871,11 @@ def _build_face_coordinates():
     l2 = p[5]
     w_o = p[12]
     alpha_block_floor = p[18]
-    out = ca.SX.zeros(2)
+    out = ca.SX.zeros(4)
     out[0] = l1*ca.cos(q1) + l2*ca.cos(q1 + q2) + (1/2)*w_o - x_o
     out[1] = x_o*ca.cos(alpha_block_floor) + y_o*ca.sin(alpha_block_floor)
+    out[2] = q1
+    out[3] = q1
     return ca.Function("face_coordinates", [x, p], [out],
                        ["x", "p"], ["s"])
 
@@ -725,7 +886,7 @@ face_coordinates = _build_face_coordinates()
 def _build_hand():
     """Arm tip (x, y, ẋ, ẏ). Shape (..., 4)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     qd1 = x[4]
@@ -752,7 +913,7 @@ hand = _build_hand()
 def _build_hand_jacobian():
     """∂(tip x, y)/∂q. Shape (..., 2, 2)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     l1 = p[0]
@@ -775,7 +936,7 @@ hand_jacobian = _build_hand_jacobian()
 def _build_arm_gravity():
     """The arm's gravity torques G(q). Shape (..., 2)."""
     x = ca.SX.sym("x", 8)
-    p = ca.SX.sym("p", 21)
+    p = ca.SX.sym("p", 23)
     q1 = x[0]
     q2 = x[1]
     l1 = p[0]

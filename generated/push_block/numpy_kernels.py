@@ -5,7 +5,7 @@ Spec sha256: b205eccfd61d2cd9ddabe59a21136e773e3c584eb223294663593f0ba2d38db5. D
 A planar 2-R arm moves a square block across the floor by friction, pressing on its top face (seed 003 chapter A, §5): the hand sticks to the block while the block slides (dragging), or slides over the block while the block sticks (repositioning); nhgen simulate time-steps the frictional LCP of eqs. (49)-(52).
 
 Every kernel is vectorised over leading batch dimensions: ``x`` has shape (..., 8)
-in STATE order, ``u`` (..., 2) in INPUTS order, ``p`` (..., 21) in PARAMS
+in STATE order, ``u`` (..., 2) in INPUTS order, ``p`` (..., 23) in PARAMS
 order (None: the defaults).
 Input convention: x = (ξ, ν): arm joints then body (x_o, y_o[, th_o]), then their velocities; M ν̇ + h = τ̄ + Jᵀ F; contact rows normal then tangential, t = (n_y, −n_x).
 """
@@ -14,12 +14,12 @@ import numpy as np
 
 STATE = ('q1', 'q2', 'x_o', 'y_o', 'qd1', 'qd2', 'xd_o', 'yd_o')
 INPUTS = ('tau1', 'tau2')
-PARAMS = {'l1': 1.0, 'm1': 1.0, 'c1': 0.5, 'I1': 0.08333333333333333, 'b1': 0.0, 'l2': 1.0, 'm2': 1.0, 'c2': 0.5, 'I2': 0.08333333333333333, 'b2': 0.0, 'g': 9.81, 'm_o': 1.0, 'w_o': 0.336, 'h_o': 0.336, 'f_x': 0.0, 'f_y': 0.0, 'mu_hand_block': 0.6, 'mu_block_floor': 0.2, 'alpha_block_floor': 0.0, 'y0_block_floor': 0.0, 'dt': 0.02}
+PARAMS = {'l1': 1.0, 'm1': 1.0, 'c1': 0.5, 'I1': 0.08333333333333333, 'b1': 0.0, 'l2': 1.0, 'm2': 1.0, 'c2': 0.5, 'I2': 0.08333333333333333, 'b2': 0.0, 'g': 9.81, 'm_o': 1.0, 'w_o': 0.336, 'h_o': 0.336, 'f_x': 0.0, 'f_y': 0.0, 'mu_hand_block': 0.6, 'mu_block_floor': 0.2, 'alpha_block_floor': 0.0, 'y0_block_floor': 0.0, 'q1_min': 0.0, 'q1_max': 1.6, 'dt': 0.02}
 KERNELS = ('mass_matrix', 'bias', 'contact_jacobian', 'jn', 'jt', 'wn', 'wt', 'contact_velocity', 'jdot_nu', 'delassus', 'drift', 'step_matrix', 'step_vector', 'velocity_update', 'gaps', 'face_coordinates', 'hand', 'hand_jacobian', 'arm_gravity')
-CONTACTS = ('hand_block', 'block_floor')
-CONTACT_KINDS = ('hand_on_face', 'body_on_ground')
-MU = ('mu_hand_block', 'mu_block_floor')
-FACE_LENGTH = (0.336, 0.0)
+CONTACTS = ('hand_block', 'block_floor', 'q1_min', 'q1_max')
+CONTACT_KINDS = ('hand_on_face', 'body_on_ground', 'joint_limit', 'joint_limit')
+MU = ('mu_hand_block', 'mu_block_floor', None, None)
+FACE_LENGTH = (0.336, 0.0, 0.0, 0.0)
 N_ARM = 2
 BODY_STATE = ('x_o', 'y_o')
 DT = 'dt'
@@ -74,7 +74,7 @@ def mass_matrix(x, p=None, ):
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
@@ -127,7 +127,7 @@ def bias(x, p=None, ):
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
@@ -166,20 +166,20 @@ def _bias_block(x, params):
 
 
 def contact_jacobian(x, p=None, ):
-    """Contact Jacobian J = [[J_n, W_nᵀ], [J_t, W_tᵀ]] (eq. (46)): rows normal then tangential velocities of the contacts, columns ν. Shape (..., 4, 4).
+    """Contact Jacobian J = [[J_n, W_nᵀ], [J_t, W_tᵀ]] (eq. (46)): rows normal then tangential velocities of the contacts, columns ν. Shape (..., 8, 4).
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
-    return _blocked(_contact_jacobian_block, (4, 4), (x, ),
+    return _blocked(_contact_jacobian_block, (8, 4), (x, ),
 params, p_batch)
 
 
 def _contact_jacobian_block(x, params):
-    """One block of contact_jacobian: arguments batch-last (size, B); returns the entries, shape (16, B)."""
+    """One block of contact_jacobian: arguments batch-last (size, B); returns the entries, shape (32, B)."""
     q1 = x[0]
     q2 = x[1]
     l1 = params[0]
@@ -190,7 +190,7 @@ def _contact_jacobian_block(x, params):
     _t2 = np.sin(alpha_block_floor)
     _t3 = np.cos(alpha_block_floor)
     _t4 = l2*np.sin(_t0)
-    out = np.empty((16, x.shape[1]))
+    out = np.empty((32, x.shape[1]))
     out[0] = _t1 + l1*np.cos(q1)
     out[1] = _t1
     out[2] = 0
@@ -199,136 +199,168 @@ def _contact_jacobian_block(x, params):
     out[5] = 0
     out[6] = -_t2
     out[7] = _t3
-    out[8] = -_t4 - l1*np.sin(q1)
-    out[9] = -_t4
-    out[10] = -1
+    out[8] = 1
+    out[9] = 0
+    out[10] = 0
     out[11] = 0
-    out[12] = 0
+    out[12] = -1
     out[13] = 0
-    out[14] = _t3
-    out[15] = _t2
+    out[14] = 0
+    out[15] = 0
+    out[16] = -_t4 - l1*np.sin(q1)
+    out[17] = -_t4
+    out[18] = -1
+    out[19] = 0
+    out[20] = 0
+    out[21] = 0
+    out[22] = _t3
+    out[23] = _t2
+    out[24] = 0
+    out[25] = 0
+    out[26] = 0
+    out[27] = 0
+    out[28] = 0
+    out[29] = 0
+    out[30] = 0
+    out[31] = 0
     return out
 
 
 def jn(x, p=None, ):
-    """Arm part of the normal rows of J. Shape (..., 2, 2).
+    """Arm part of the normal rows of J. Shape (..., 4, 2).
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
-    return _blocked(_jn_block, (2, 2), (x, ),
+    return _blocked(_jn_block, (4, 2), (x, ),
 params, p_batch)
 
 
 def _jn_block(x, params):
-    """One block of jn: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    """One block of jn: arguments batch-last (size, B); returns the entries, shape (8, B)."""
     q1 = x[0]
     q2 = x[1]
     l1 = params[0]
     l2 = params[5]
     _t0 = l2*np.cos(q1 + q2)
-    out = np.empty((4, x.shape[1]))
+    out = np.empty((8, x.shape[1]))
     out[0] = _t0 + l1*np.cos(q1)
     out[1] = _t0
     out[2] = 0
     out[3] = 0
+    out[4] = 1
+    out[5] = 0
+    out[6] = -1
+    out[7] = 0
     return out
 
 
 def jt(x, p=None, ):
-    """Arm part of the tangential rows of J. Shape (..., 2, 2).
+    """Arm part of the tangential rows of J. Shape (..., 4, 2).
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
-    return _blocked(_jt_block, (2, 2), (x, ),
+    return _blocked(_jt_block, (4, 2), (x, ),
 params, p_batch)
 
 
 def _jt_block(x, params):
-    """One block of jt: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    """One block of jt: arguments batch-last (size, B); returns the entries, shape (8, B)."""
     q1 = x[0]
     q2 = x[1]
     l1 = params[0]
     l2 = params[5]
     _t0 = l2*np.sin(q1 + q2)
-    out = np.empty((4, x.shape[1]))
+    out = np.empty((8, x.shape[1]))
     out[0] = -_t0 - l1*np.sin(q1)
     out[1] = -_t0
     out[2] = 0
     out[3] = 0
+    out[4] = 0
+    out[5] = 0
+    out[6] = 0
+    out[7] = 0
     return out
 
 
 def wn(x, p=None, ):
-    """Body part of the normal rows, transposed (eq. (43)). Shape (..., 2, 2).
+    """Body part of the normal rows, transposed (eq. (43)). Shape (..., 2, 4).
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
-    return _blocked(_wn_block, (2, 2), (x, ),
+    return _blocked(_wn_block, (2, 4), (x, ),
 params, p_batch)
 
 
 def _wn_block(x, params):
-    """One block of wn: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    """One block of wn: arguments batch-last (size, B); returns the entries, shape (8, B)."""
     alpha_block_floor = params[18]
-    out = np.empty((4, x.shape[1]))
+    out = np.empty((8, x.shape[1]))
     out[0] = 0
     out[1] = -np.sin(alpha_block_floor)
-    out[2] = -1
-    out[3] = np.cos(alpha_block_floor)
+    out[2] = 0
+    out[3] = 0
+    out[4] = -1
+    out[5] = np.cos(alpha_block_floor)
+    out[6] = 0
+    out[7] = 0
     return out
 
 
 def wt(x, p=None, ):
-    """Body part of the tangential rows, transposed (eq. (43)). Shape (..., 2, 2).
+    """Body part of the tangential rows, transposed (eq. (43)). Shape (..., 2, 4).
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
-    return _blocked(_wt_block, (2, 2), (x, ),
+    return _blocked(_wt_block, (2, 4), (x, ),
 params, p_batch)
 
 
 def _wt_block(x, params):
-    """One block of wt: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    """One block of wt: arguments batch-last (size, B); returns the entries, shape (8, B)."""
     alpha_block_floor = params[18]
-    out = np.empty((4, x.shape[1]))
+    out = np.empty((8, x.shape[1]))
     out[0] = -1
     out[1] = np.cos(alpha_block_floor)
     out[2] = 0
-    out[3] = np.sin(alpha_block_floor)
+    out[3] = 0
+    out[4] = 0
+    out[5] = np.sin(alpha_block_floor)
+    out[6] = 0
+    out[7] = 0
     return out
 
 
 def contact_velocity(x, p=None, ):
-    """Contact velocities v = J ν (normal, then tangential). Shape (..., 4).
+    """Contact velocities v = J ν (normal, then tangential). Shape (..., 8).
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
-    return _blocked(_contact_velocity_block, (4,), (x, ),
+    return _blocked(_contact_velocity_block, (8,), (x, ),
 params, p_batch)
 
 
 def _contact_velocity_block(x, params):
-    """One block of contact_velocity: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    """One block of contact_velocity: arguments batch-last (size, B); returns the entries, shape (8, B)."""
     q1 = x[0]
     q2 = x[1]
     qd1 = x[4]
@@ -343,29 +375,33 @@ def _contact_velocity_block(x, params):
     _t2 = np.sin(alpha_block_floor)
     _t3 = np.cos(alpha_block_floor)
     _t4 = l2*np.sin(_t0)
-    out = np.empty((4, x.shape[1]))
+    out = np.empty((8, x.shape[1]))
     out[0] = _t1*qd2 + qd1*(_t1 + l1*np.cos(q1)) - yd_o
     out[1] = -_t2*xd_o + _t3*yd_o
-    out[2] = -_t4*qd2 + qd1*(-_t4 - l1*np.sin(q1)) - xd_o
-    out[3] = _t2*yd_o + _t3*xd_o
+    out[2] = qd1
+    out[3] = -qd1
+    out[4] = -_t4*qd2 + qd1*(-_t4 - l1*np.sin(q1)) - xd_o
+    out[5] = _t2*yd_o + _t3*xd_o
+    out[6] = 0
+    out[7] = 0
     return out
 
 
 def jdot_nu(x, p=None, ):
-    """J̇ ν, the velocity-product term of a₀. Shape (..., 4).
+    """J̇ ν, the velocity-product term of a₀. Shape (..., 8).
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
-    return _blocked(_jdot_nu_block, (4,), (x, ),
+    return _blocked(_jdot_nu_block, (8,), (x, ),
 params, p_batch)
 
 
 def _jdot_nu_block(x, params):
-    """One block of jdot_nu: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    """One block of jdot_nu: arguments batch-last (size, B); returns the entries, shape (8, B)."""
     q1 = x[0]
     q2 = x[1]
     qd1 = x[4]
@@ -379,29 +415,33 @@ def _jdot_nu_block(x, params):
     _t4 = (qd2)**2
     _t5 = 2*qd1*qd2
     _t6 = l2*np.cos(_t2)
-    out = np.empty((4, x.shape[1]))
+    out = np.empty((8, x.shape[1]))
     out[0] = -_t0*_t3 - _t1*np.sin(q1) - _t3*_t4 - _t3*_t5
     out[1] = 0
-    out[2] = -_t0*_t6 - _t1*np.cos(q1) - _t4*_t6 - _t5*_t6
+    out[2] = 0
     out[3] = 0
+    out[4] = -_t0*_t6 - _t1*np.cos(q1) - _t4*_t6 - _t5*_t6
+    out[5] = 0
+    out[6] = 0
+    out[7] = 0
     return out
 
 
 def delassus(x, p=None, ):
-    """Delassus matrix A = J M⁻¹ Jᵀ (eq. (47)). Shape (..., 4, 4).
+    """Delassus matrix A = J M⁻¹ Jᵀ (eq. (47)). Shape (..., 8, 8).
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
-    return _blocked(_delassus_block, (4, 4), (x, ),
+    return _blocked(_delassus_block, (8, 8), (x, ),
 params, p_batch)
 
 
 def _delassus_block(x, params):
-    """One block of delassus: arguments batch-last (size, B); returns the entries, shape (16, B)."""
+    """One block of delassus: arguments batch-last (size, B); returns the entries, shape (64, B)."""
     q1 = x[0]
     q2 = x[1]
     l1 = params[0]
@@ -422,60 +462,111 @@ def _delassus_block(x, params):
     _t6 = _t5 + l1*np.cos(q1)
     _t9 = np.cos(alpha_block_floor)
     _t10 = -_t3*_t9
-    _t11 = l2*np.sin(_t4)
-    _t12 = -_t11 - l1*np.sin(q1)
-    _t13 = np.sin(alpha_block_floor)
-    _t14 = _t13*_t3
-    _t15 = -_t14
-    _t16 = (_t13)**2*_t3 + _t3*(_t9)**2
+    _t12 = l2*np.sin(_t4)
+    _t13 = -_t12 - l1*np.sin(q1)
+    _t14 = np.sin(alpha_block_floor)
+    _t15 = _t14*_t3
+    _t16 = -_t15
+    _t17 = (_t14)**2*_t3 + _t3*(_t9)**2
     Mq_1_1 = I1 + 2*_t0 + _t1 + (c1)**2*m1 + (l1)**2*m2
     Mq_1_2 = _t0 + _t1
     Mq_2_2 = _t1
     _t2 = 1/(Mq_1_1*Mq_2_2 - (Mq_1_2)**2)
     Mqi_1_1 = Mq_2_2*_t2
+    _t18 = -Mqi_1_1
     Mqi_1_2 = -Mq_1_2*_t2
     _t8 = Mqi_1_1*_t6 + Mqi_1_2*_t5
-    _t18 = Mqi_1_1*_t12 - Mqi_1_2*_t11
+    _t11 = -_t8
+    _t19 = Mqi_1_1*_t13 - Mqi_1_2*_t12
+    _t20 = -_t19
     Mqi_2_2 = Mq_1_1*_t2
     _t7 = Mqi_1_2*_t6 + Mqi_2_2*_t5
-    _t17 = Mqi_1_2*_t12 - Mqi_2_2*_t11
-    out = np.empty((16, x.shape[1]))
+    _t21 = Mqi_1_2*_t13 - Mqi_2_2*_t12
+    out = np.empty((64, x.shape[1]))
     out[0] = _t3 + _t5*_t7 + _t6*_t8
     out[1] = _t10
-    out[2] = -_t11*_t7 + _t12*_t8
-    out[3] = _t15
-    out[4] = _t10
+    out[2] = _t8
+    out[3] = _t11
+    out[4] = -_t12*_t7 + _t13*_t8
     out[5] = _t16
-    out[6] = _t14
+    out[6] = 0
     out[7] = 0
-    out[8] = _t17*_t5 + _t18*_t6
-    out[9] = _t14
-    out[10] = -_t11*_t17 + _t12*_t18 + _t3
-    out[11] = _t10
+    out[8] = _t10
+    out[9] = _t17
+    out[10] = 0
+    out[11] = 0
     out[12] = _t15
     out[13] = 0
-    out[14] = _t10
-    out[15] = _t16
+    out[14] = 0
+    out[15] = 0
+    out[16] = _t8
+    out[17] = 0
+    out[18] = Mqi_1_1
+    out[19] = _t18
+    out[20] = _t19
+    out[21] = 0
+    out[22] = 0
+    out[23] = 0
+    out[24] = _t11
+    out[25] = 0
+    out[26] = _t18
+    out[27] = Mqi_1_1
+    out[28] = _t20
+    out[29] = 0
+    out[30] = 0
+    out[31] = 0
+    out[32] = _t19*_t6 + _t21*_t5
+    out[33] = _t15
+    out[34] = _t19
+    out[35] = _t20
+    out[36] = -_t12*_t21 + _t13*_t19 + _t3
+    out[37] = _t10
+    out[38] = 0
+    out[39] = 0
+    out[40] = _t16
+    out[41] = 0
+    out[42] = 0
+    out[43] = 0
+    out[44] = _t10
+    out[45] = _t17
+    out[46] = 0
+    out[47] = 0
+    out[48] = 0
+    out[49] = 0
+    out[50] = 0
+    out[51] = 0
+    out[52] = 0
+    out[53] = 0
+    out[54] = 0
+    out[55] = 0
+    out[56] = 0
+    out[57] = 0
+    out[58] = 0
+    out[59] = 0
+    out[60] = 0
+    out[61] = 0
+    out[62] = 0
+    out[63] = 0
     return out
 
 
 def drift(x, u, p=None, ):
-    """a₀ = J M⁻¹ (τ̄ − h) + J̇ ν (eq. (48)): a = A F + a₀. Shape (..., 4).
+    """a₀ = J M⁻¹ (τ̄ − h) + J̇ ν (eq. (48)): a = A F + a₀. Shape (..., 8).
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
         u: joint torques, last axis (tau1, tau2).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     u = _batch(u, 2, "u")
     params, p_batch = _params(p)
-    return _blocked(_drift_block, (4,), (x, u, ),
+    return _blocked(_drift_block, (8,), (x, u, ),
 params, p_batch)
 
 
 def _drift_block(x, u, params):
-    """One block of drift: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    """One block of drift: arguments batch-last (size, B); returns the entries, shape (8, B)."""
     q1 = x[0]
     q2 = x[1]
     qd1 = x[4]
@@ -531,29 +622,33 @@ def _drift_block(x, u, params):
     _t24 = Mqi_1_1*_t21 + Mqi_1_2*_t18
     Mqi_2_2 = Mq_1_1*_t3
     _t22 = Mqi_1_2*_t21 + Mqi_2_2*_t18
-    out = np.empty((4, x.shape[1]))
+    out = np.empty((8, x.shape[1]))
     out[0] = -_t12 + _t13*_t22*l2 + _t24*(_t20 + _t23) - _t4*_t5 - _t4*_t7 - _t7*_t8 - _t7*_t9
     out[1] = _t10*_t11*_t27 - _t25*_t26
-    out[2] = -_t20*_t4 - _t22*_t7 - _t23*_t4 - _t23*_t8 - _t23*_t9 + _t24*(-_t5 - _t7) - _t26
-    out[3] = _t12*_t25 + _t26*_t27
+    out[2] = _t24
+    out[3] = -_t24
+    out[4] = -_t20*_t4 - _t22*_t7 - _t23*_t4 - _t23*_t8 - _t23*_t9 + _t24*(-_t5 - _t7) - _t26
+    out[5] = _t12*_t25 + _t26*_t27
+    out[6] = 0
+    out[7] = 0
     return out
 
 
 def step_matrix(x, p=None, ):
-    """K = A Δt (eq. (49)). Shape (..., 4, 4).
+    """K = A Δt (eq. (49)). Shape (..., 8, 8).
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
-    return _blocked(_step_matrix_block, (4, 4), (x, ),
+    return _blocked(_step_matrix_block, (8, 8), (x, ),
 params, p_batch)
 
 
 def _step_matrix_block(x, params):
-    """One block of step_matrix: arguments batch-last (size, B); returns the entries, shape (16, B)."""
+    """One block of step_matrix: arguments batch-last (size, B); returns the entries, shape (64, B)."""
     q1 = x[0]
     q2 = x[1]
     l1 = params[0]
@@ -566,7 +661,7 @@ def _step_matrix_block(x, params):
     I2 = params[8]
     m_o = params[11]
     alpha_block_floor = params[18]
-    dt = params[20]
+    dt = params[22]
     _t0 = c2*l1*m2*np.cos(q2)
     _t1 = I2 + (c2)**2*m2
     _t3 = 1/(m_o)
@@ -576,60 +671,114 @@ def _step_matrix_block(x, params):
     _t9 = np.cos(alpha_block_floor)
     _t10 = _t3*dt
     _t11 = -_t10*_t9
-    _t12 = l2*np.sin(_t4)
-    _t13 = -_t12 - l1*np.sin(q1)
-    _t14 = np.sin(alpha_block_floor)
-    _t15 = _t10*_t14
-    _t16 = -_t15
-    _t17 = dt*((_t14)**2*_t3 + _t3*(_t9)**2)
+    _t14 = l2*np.sin(_t4)
+    _t15 = -_t14 - l1*np.sin(q1)
+    _t16 = np.sin(alpha_block_floor)
+    _t17 = _t10*_t16
+    _t18 = -_t17
+    _t19 = dt*((_t16)**2*_t3 + _t3*(_t9)**2)
     Mq_1_1 = I1 + 2*_t0 + _t1 + (c1)**2*m1 + (l1)**2*m2
     Mq_1_2 = _t0 + _t1
     Mq_2_2 = _t1
     _t2 = 1/(Mq_1_1*Mq_2_2 - (Mq_1_2)**2)
     Mqi_1_1 = Mq_2_2*_t2
+    _t20 = Mqi_1_1*dt
+    _t21 = -_t20
     Mqi_1_2 = -Mq_1_2*_t2
     _t8 = Mqi_1_1*_t6 + Mqi_1_2*_t5
-    _t19 = Mqi_1_1*_t13 - Mqi_1_2*_t12
+    _t12 = _t8*dt
+    _t13 = -_t8*dt
+    _t22 = Mqi_1_1*_t15 - Mqi_1_2*_t14
+    _t23 = _t22*dt
+    _t24 = -_t22*dt
     Mqi_2_2 = Mq_1_1*_t2
     _t7 = Mqi_1_2*_t6 + Mqi_2_2*_t5
-    _t18 = Mqi_1_2*_t13 - Mqi_2_2*_t12
-    out = np.empty((16, x.shape[1]))
+    _t25 = Mqi_1_2*_t15 - Mqi_2_2*_t14
+    out = np.empty((64, x.shape[1]))
     out[0] = dt*(_t3 + _t5*_t7 + _t6*_t8)
     out[1] = _t11
-    out[2] = dt*(-_t12*_t7 + _t13*_t8)
-    out[3] = _t16
-    out[4] = _t11
-    out[5] = _t17
-    out[6] = _t15
+    out[2] = _t12
+    out[3] = _t13
+    out[4] = dt*(-_t14*_t7 + _t15*_t8)
+    out[5] = _t18
+    out[6] = 0
     out[7] = 0
-    out[8] = dt*(_t18*_t5 + _t19*_t6)
-    out[9] = _t15
-    out[10] = dt*(-_t12*_t18 + _t13*_t19 + _t3)
-    out[11] = _t11
-    out[12] = _t16
+    out[8] = _t11
+    out[9] = _t19
+    out[10] = 0
+    out[11] = 0
+    out[12] = _t17
     out[13] = 0
-    out[14] = _t11
-    out[15] = _t17
+    out[14] = 0
+    out[15] = 0
+    out[16] = _t12
+    out[17] = 0
+    out[18] = _t20
+    out[19] = _t21
+    out[20] = _t23
+    out[21] = 0
+    out[22] = 0
+    out[23] = 0
+    out[24] = _t13
+    out[25] = 0
+    out[26] = _t21
+    out[27] = _t20
+    out[28] = _t24
+    out[29] = 0
+    out[30] = 0
+    out[31] = 0
+    out[32] = dt*(_t22*_t6 + _t25*_t5)
+    out[33] = _t17
+    out[34] = _t23
+    out[35] = _t24
+    out[36] = dt*(-_t14*_t25 + _t15*_t22 + _t3)
+    out[37] = _t11
+    out[38] = 0
+    out[39] = 0
+    out[40] = _t18
+    out[41] = 0
+    out[42] = 0
+    out[43] = 0
+    out[44] = _t11
+    out[45] = _t19
+    out[46] = 0
+    out[47] = 0
+    out[48] = 0
+    out[49] = 0
+    out[50] = 0
+    out[51] = 0
+    out[52] = 0
+    out[53] = 0
+    out[54] = 0
+    out[55] = 0
+    out[56] = 0
+    out[57] = 0
+    out[58] = 0
+    out[59] = 0
+    out[60] = 0
+    out[61] = 0
+    out[62] = 0
+    out[63] = 0
     return out
 
 
 def step_vector(x, u, p=None, ):
-    """b = v + a₀ Δt (eq. (49)): v(t + Δt) = K F + b. Shape (..., 4).
+    """b = v + a₀ Δt (eq. (49)): v(t + Δt) = K F + b. Shape (..., 8).
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
         u: joint torques, last axis (tau1, tau2).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     u = _batch(u, 2, "u")
     params, p_batch = _params(p)
-    return _blocked(_step_vector_block, (4,), (x, u, ),
+    return _blocked(_step_vector_block, (8,), (x, u, ),
 params, p_batch)
 
 
 def _step_vector_block(x, u, params):
-    """One block of step_vector: arguments batch-last (size, B); returns the entries, shape (4, B)."""
+    """One block of step_vector: arguments batch-last (size, B); returns the entries, shape (8, B)."""
     q1 = x[0]
     q2 = x[1]
     qd1 = x[4]
@@ -653,7 +802,7 @@ def _step_vector_block(x, u, params):
     f_x = params[14]
     f_y = params[15]
     alpha_block_floor = params[18]
-    dt = params[20]
+    dt = params[22]
     _t0 = c2*l1*m2
     _t1 = _t0*np.cos(q2)
     _t2 = I2 + (c2)**2*m2
@@ -692,11 +841,15 @@ def _step_vector_block(x, u, params):
     _t27 = Mqi_1_1*_t25 + Mqi_1_2*_t24
     Mqi_2_2 = Mq_1_1*_t3
     _t26 = Mqi_1_2*_t25 + Mqi_2_2*_t24
-    out = np.empty((4, x.shape[1]))
+    out = np.empty((8, x.shape[1]))
     out[0] = _t10*qd1 + _t7 + dt*(_t10*_t27 - _t11*_t12 - _t11*_t13 - _t13*_t14 - _t15*_t16 - _t19 + _t26*_t5*l2) - yd_o
     out[1] = _t28*yd_o - _t29*xd_o + dt*(_t17*_t18*_t28 - _t29*_t30)
-    out[2] = -_t15 + _t31*qd1 + dt*(-_t11*_t6 - _t11*_t9 - _t13*_t26 - _t14*_t6 - _t16*_t7 + _t27*_t31 - _t30) - xd_o
-    out[3] = _t28*xd_o + _t29*yd_o + dt*(_t19*_t29 + _t28*_t30)
+    out[2] = _t27*dt + qd1
+    out[3] = -_t27*dt - qd1
+    out[4] = -_t15 + _t31*qd1 + dt*(-_t11*_t6 - _t11*_t9 - _t13*_t26 - _t14*_t6 - _t16*_t7 + _t27*_t31 - _t30) - xd_o
+    out[5] = _t28*xd_o + _t29*yd_o + dt*(_t19*_t29 + _t28*_t30)
+    out[6] = 0
+    out[7] = 0
     return out
 
 
@@ -706,12 +859,12 @@ def velocity_update(x, u, F, p=None, ):
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
         u: joint torques, last axis (tau1, tau2).
-        F: contact forces, last axis (Fn_hand_block, Fn_block_floor, Ft_hand_block, Ft_block_floor).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        F: contact forces, last axis (Fn_hand_block, Fn_block_floor, Fn_q1_min, Fn_q1_max, Ft_hand_block, Ft_block_floor, Ft_q1_min, Ft_q1_max).
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     u = _batch(u, 2, "u")
-    F = _batch(F, 4, "F")
+    F = _batch(F, 8, "F")
     params, p_batch = _params(p)
     return _blocked(_velocity_update_block, (4,), (x, u, F, ),
 params, p_batch)
@@ -729,8 +882,10 @@ def _velocity_update_block(x, u, F, params):
     tau2 = u[1]
     Fn_hand_block = F[0]
     Fn_block_floor = F[1]
-    Ft_hand_block = F[2]
-    Ft_block_floor = F[3]
+    Fn_q1_min = F[2]
+    Fn_q1_max = F[3]
+    Ft_hand_block = F[4]
+    Ft_block_floor = F[5]
     l1 = params[0]
     m1 = params[1]
     c1 = params[2]
@@ -746,7 +901,7 @@ def _velocity_update_block(x, u, F, params):
     f_x = params[14]
     f_y = params[15]
     alpha_block_floor = params[18]
-    dt = params[20]
+    dt = params[22]
     _t0 = c2*l1*m2
     _t1 = _t0*np.cos(q2)
     _t2 = I2 + (c2)**2*m2
@@ -760,7 +915,7 @@ def _velocity_update_block(x, u, F, params):
     _t11 = np.cos(q1)
     _t12 = _t9*qd1
     _t13 = _t11*l1
-    _t14 = Fn_hand_block*(_t13 + _t6*l2) + Ft_hand_block*(-_t5 - l1*np.sin(q1)) - _t11*c1*g*m1 + _t12*qd2 - _t8*(_t13 + _t7) - b1*qd1 - qd2*(-_t12 - _t9*qd2) + tau1
+    _t14 = Fn_hand_block*(_t13 + _t6*l2) - Fn_q1_max + Fn_q1_min + Ft_hand_block*(-_t5 - l1*np.sin(q1)) - _t11*c1*g*m1 + _t12*qd2 - _t8*(_t13 + _t7) - b1*qd1 - qd2*(-_t12 - _t9*qd2) + tau1
     _t15 = np.sin(alpha_block_floor)
     _t16 = np.cos(alpha_block_floor)
     _t17 = dt/m_o
@@ -780,20 +935,20 @@ def _velocity_update_block(x, u, F, params):
 
 
 def gaps(x, p=None, ):
-    """Signed normal distance of each contact (> 0: apart). Shape (..., 2).
+    """Signed normal distance of each contact (> 0: apart). Shape (..., 4).
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
-    return _blocked(_gaps_block, (2,), (x, ),
+    return _blocked(_gaps_block, (4,), (x, ),
 params, p_batch)
 
 
 def _gaps_block(x, params):
-    """One block of gaps: arguments batch-last (size, B); returns the entries, shape (2, B)."""
+    """One block of gaps: arguments batch-last (size, B); returns the entries, shape (4, B)."""
     q1 = x[0]
     q2 = x[1]
     x_o = x[2]
@@ -803,29 +958,33 @@ def _gaps_block(x, params):
     h_o = params[13]
     alpha_block_floor = params[18]
     y0_block_floor = params[19]
+    q1_min = params[20]
+    q1_max = params[21]
     _t0 = (1/2)*h_o
     _t1 = np.cos(alpha_block_floor)
-    out = np.empty((2, x.shape[1]))
+    out = np.empty((4, x.shape[1]))
     out[0] = -_t0 + l1*np.sin(q1) + l2*np.sin(q1 + q2) - y_o
     out[1] = -_t0 - _t1*y0_block_floor + _t1*y_o - x_o*np.sin(alpha_block_floor)
+    out[2] = q1 - q1_min
+    out[3] = -q1 + q1_max
     return out
 
 
 def face_coordinates(x, p=None, ):
-    """Position of each contact along its face (hand_on_face: in [0, FACE_LENGTH]) or the ground. Shape (..., 2).
+    """Position of each contact along its face (hand_on_face: in [0, FACE_LENGTH]) or the ground. Shape (..., 4).
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
-    return _blocked(_face_coordinates_block, (2,), (x, ),
+    return _blocked(_face_coordinates_block, (4,), (x, ),
 params, p_batch)
 
 
 def _face_coordinates_block(x, params):
-    """One block of face_coordinates: arguments batch-last (size, B); returns the entries, shape (2, B)."""
+    """One block of face_coordinates: arguments batch-last (size, B); returns the entries, shape (4, B)."""
     q1 = x[0]
     q2 = x[1]
     x_o = x[2]
@@ -834,9 +993,11 @@ def _face_coordinates_block(x, params):
     l2 = params[5]
     w_o = params[12]
     alpha_block_floor = params[18]
-    out = np.empty((2, x.shape[1]))
+    out = np.empty((4, x.shape[1]))
     out[0] = l1*np.cos(q1) + l2*np.cos(q1 + q2) + (1/2)*w_o - x_o
     out[1] = x_o*np.cos(alpha_block_floor) + y_o*np.sin(alpha_block_floor)
+    out[2] = q1
+    out[3] = q1
     return out
 
 
@@ -845,7 +1006,7 @@ def hand(x, p=None, ):
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
@@ -879,7 +1040,7 @@ def hand_jacobian(x, p=None, ):
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)
@@ -909,7 +1070,7 @@ def arm_gravity(x, p=None, ):
 
     Arguments:
         x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
-        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, dt); None uses PARAMS' defaults.
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
     """
     x = _batch(x, 8, "x")
     params, p_batch = _params(p)

@@ -1,0 +1,101 @@
+"""The hybrid time-stepping simulator (gen.planners.hybrid) on push_block, and `nhgen simulate`.
+
+Checks that do not trust the simulator's own bookkeeping: the block's Newton equations written
+out here against the recorded forces and velocities (the hand pushes the block down with
+F_n1 and drags it with −F_t1, the floor holds it with F_n2 and F_t2), the joint limit as a
+one-sided constraint, and Lemke against projected Gauss–Seidel over the whole run.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, run_cli
+from gen.planners.hybrid import simulate_task, step
+from gen.planners.lcp import APART, SLIP_NEG, SLIP_POS, STICK
+from gen.runtime import load_kernels
+
+EXAMPLE = ROOT / "examples" / "push_block.yaml"
+FOLDER = ROOT / "generated" / "push_block"
+
+
+@pytest.fixture(scope="module")
+def k():
+    return load_kernels(FOLDER)
+
+
+@pytest.fixture(scope="module")
+def run(k):
+    return simulate_task(k)
+
+
+def test_push_block_reaches_the_goal_switching_modes(run):
+    assert run.failure is None
+    assert np.all(np.abs(run.error) <= 0.01)
+    by_phase = {}
+    for phase, modes in zip(run.phase, run.modes):
+        by_phase.setdefault(phase, []).append(tuple(modes[:2]))
+    # sliding the hand over the block: the hand slips forward (+x), the block sticks
+    slide = by_phase["slide"]
+    assert sum(m == (SLIP_POS, STICK) for m in slide) > len(slide) / 2
+    # dragging toward the base: the hand sticks, the block slips backward (−x)
+    drag = by_phase["drag"]
+    assert sum(m == (STICK, SLIP_NEG) for m in drag) > len(drag) / 2
+    assert max(run.residuals) <= 1e-10
+
+
+def test_block_obeys_newton_with_the_recorded_forces(k, run):
+    """m_o Δẋ/Δt = −F_t1 + F_t2 and m_o Δẏ/Δt = −F_n1 + F_n2 − m_o g; Coulomb at the floor."""
+    m_o, g, dt, mu2 = k.PARAMS["m_o"], k.PARAMS["g"], k.PARAMS["dt"], k.PARAMS["mu_block_floor"]
+    X, F = run.x, run.F
+    m = len(k.CONTACTS)
+    acc = (X[1:, 6:8] - X[:-1, 6:8]) / dt
+    np.testing.assert_allclose(m_o * acc[:, 0], -F[:, m + 0] + F[:, m + 1], atol=1e-9)
+    np.testing.assert_allclose(m_o * acc[:, 1], -F[:, 0] + F[:, 1] - m_o * g, atol=1e-9)
+    assert np.all(np.abs(F[:, m + 1]) <= mu2 * F[:, 1] + 1e-9)
+    sliding = np.array([modes[1] in (SLIP_POS, SLIP_NEG) for modes in run.modes])
+    np.testing.assert_allclose(np.abs(F[sliding, m + 1]), mu2 * F[sliding, 1], rtol=1e-9)
+    # the block stays on the floor: y_o = h/2 throughout
+    np.testing.assert_allclose(X[:, 3], k.PARAMS["h_o"] / 2, atol=1e-9)
+
+
+def test_joint_limit_is_a_one_sided_constraint(k):
+    """q1 = 1.6 − 1e-3 moving up at 2 rad/s with the hand above the block: the step ends
+    exactly on the limit (gap + Δt v_n = 0), the limit pushes, the other contacts are apart."""
+    x = np.array([1.6 - 1e-3, -2.0, 0.2, 0.168, 2.0, 0.0, 0.0, 0.0])
+    p = np.array(list(k.PARAMS.values()))
+    gravity = k.arm_gravity(x, p)
+    x1, report = step(k, x, gravity, p)
+    assert report.modes[k.CONTACTS.index("q1_max")] == STICK
+    assert report.modes[k.CONTACTS.index("hand_block")] == APART
+    assert report.F[k.CONTACTS.index("q1_max")] > 0
+    assert x1[0] == pytest.approx(1.6, abs=1e-12)
+    assert x1[0] <= 1.6 + 1e-12
+
+
+def test_lemke_and_pgs_simulate_the_same_run(k, run):
+    other = simulate_task(k, method="pgs")
+    assert other.modes == run.modes
+    np.testing.assert_allclose(other.x, run.x, atol=1e-7)
+
+
+@pytest.mark.slow
+def test_simulate_cli(tmp_path):
+    out, plot = tmp_path / "push.json", tmp_path / "push.png"
+    r = run_cli("simulate", EXAMPLE, "-q", "--out", out, "--plot", plot)
+    assert r.returncode == 0, r.stderr
+    assert "modes (hand_block/block_floor)" in r.stdout and "stick/slip-" in r.stdout
+    data = json.loads(out.read_text())
+    assert data["schema"] == "nhgen.simulate/1" and data["contacts"][:2] == ["hand_block", "block_floor"]
+    assert len(data["steps"]) > 100 and data["failure"] is None
+    assert plot.stat().st_size > 10_000
+    r = run_cli("simulate", ROOT / "examples" / "sphere_on_plane.yaml", "-q", "--out", tmp_path / "x.json")
+    assert r.returncode == 2 and "does not apply" in r.stderr
+    notask = tmp_path / "notask.yaml"
+    text = EXAMPLE.read_text()
+    notask.write_text(text[: text.index("  task:")])
+    r = run_cli("simulate", notask, "-q", "-o", tmp_path / "gen", "--out", tmp_path / "y.json")
+    assert r.returncode == 2 and "no contact_dynamics.task" in r.stderr
