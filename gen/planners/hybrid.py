@@ -7,8 +7,9 @@
     result = simulate_task(k)                    # the spec's task: PD law with a desired force
 
 One step (eq. (49) with Stewart–Trinkle's gap term): the contacts whose point lies on its face
-(``0 ≤ s ≤ FACE_LENGTH``; ground contacts always) form the active set S; the LCP is solved on
-``K_SS`` and ``b_S + (gap_S/Δt, 0)`` (so ``gap + Δt v_n(t+Δt) ≥ 0``: a contact at a distance
+(``0 ≤ s ≤ FACE_LENGTH``; ground contacts and joint limits always) are the candidates; the
+LCP is solved on a set S of them (those touching or closing, grown until no other candidate
+would be crossed), on ``K_SS`` and ``b_S + (gap_S/Δt, 0)`` (so ``gap + Δt v_n(t+Δt) ≥ 0``: a contact at a distance
 closes exactly when it would be crossed), then ``ν⁺ = velocity_update(x, τ, F)`` and
 ``ξ⁺ = ξ + Δt ν⁺`` (semi-implicit Euler). Every step reports the mode of every contact
 (``stick``, ``slip+``, ``slip-``, ``apart``; inactive contacts are ``apart``); a solver
@@ -58,6 +59,9 @@ def active_contacts(k, x, p) -> np.ndarray:
     return (length <= 0) | ((s >= 0) & (s <= length))
 
 
+CONTACT_MARGIN = 1e-6  # [m or rad]: a gap this small counts as touching
+
+
 def step(k, x, tau, p=None, method: str = "lemke") -> tuple[np.ndarray, StepReport]:
     """One time step from state ``x`` (2N,) under torques ``tau`` (n,; ignored without an arm)."""
     p = _params(k, p)
@@ -68,22 +72,33 @@ def step(k, x, tau, p=None, method: str = "lemke") -> tuple[np.ndarray, StepRepo
     with_u = (x, np.asarray(tau, float)) if k.N_ARM else (x,)
     K = k.step_matrix(x, p)
     b = k.step_vector(*with_u, p)
-    active = active_contacts(k, x, p)
-    idx = np.flatnonzero(active)
-    rows = np.concatenate([idx, m + idx])
+    candidates = active_contacts(k, x, p)
     gaps = k.gaps(x, p)
-    b_S = b[rows] + np.concatenate([gaps[idx] / dt, np.zeros(len(idx))])
-    solution = solve_contacts(K[np.ix_(rows, rows)], b_S, mu_of(k, p)[idx], method)
-    if not solution.ok:
-        raise LCPError(solution.status, solution.reason)
-    F = np.zeros(2 * m)
-    F[rows] = solution.F
+    mu = mu_of(k, p)
+    # Solve on the contacts that touch or would close without forces, then add any other
+    # candidate the forces would drive through (gap + Δt v_n < 0) and solve again: the final
+    # answer is complementary for every candidate, with a smaller LCP in the usual case.
+    chosen = candidates & ((gaps <= CONTACT_MARGIN) | (gaps + dt * b[:m] <= 0))
+    for _ in range(m + 1):
+        idx = np.flatnonzero(chosen)
+        rows = np.concatenate([idx, m + idx])
+        b_S = b[rows] + np.concatenate([gaps[idx] / dt, np.zeros(len(idx))])
+        solution = solve_contacts(K[np.ix_(rows, rows)], b_S, mu[idx], method)
+        if not solution.ok:
+            raise LCPError(solution.status, solution.reason)
+        F = np.zeros(2 * m)
+        F[rows] = solution.F
+        v_n = K[:m] @ F + b[:m]
+        crossing = candidates & ~chosen & (gaps + dt * v_n < -1e-12 * (1 + np.abs(b).max()))
+        if not crossing.any():
+            break
+        chosen |= crossing
     modes = [APART] * m
     for j, i in enumerate(idx):
         modes[i] = solution.modes[j]
     nu = k.velocity_update(*with_u, F, p)
     x_next = np.concatenate([x[:N] + dt * nu, nu])
-    return x_next, StepReport(F, tuple(modes), tuple(bool(a) for a in active), solution.iterations,
+    return x_next, StepReport(F, tuple(modes), tuple(bool(a) for a in candidates), solution.iterations,
                               solution.residual)
 
 

@@ -130,9 +130,9 @@ def lemke(M, q, d=None, *, exact: bool = False, max_pivots: int | None = None, t
 
     def pivot(r, c):
         T[r] = T[r] / T[r, c]
-        for i in range(n):
-            if i != r and T[i, c] != 0:
-                T[i] = T[i] - T[i, c] * T[r]
+        factors = T[:, c].copy()
+        factors[r] = 0
+        T[:] = T - np.outer(factors, T[r])  # Gauss–Jordan: eliminate column c from every other row
         left = basis[r]
         basis[r] = c
         return left
@@ -244,12 +244,14 @@ def friction_lcp(K, b, mu):
     K = np.asarray(K, float)
     b = np.asarray(b, float)
     m = len(mu)
-    Knn, Knt, Ktn, Ktt = K[:m, :m], K[:m, m:], K[m:, :m], K[m:, m:]
-    E, Z = np.eye(m), np.zeros((m, m))
-    M = np.block([[Knn, Knt, -Knt, Z],
-                  [Ktn, Ktt, -Ktt, E],
-                  [-Ktn, -Ktt, Ktt, E],
-                  [np.diag(mu), -E, -E, Z]])
+    M = np.zeros((4 * m, 4 * m))
+    M[:2 * m, :2 * m] = K                    # rows (n, +), columns (F_n, F⁺)
+    M[:2 * m, 2 * m:3 * m] = -K[:, m:]       # columns F⁻
+    M[2 * m:3 * m, :3 * m] = -M[m:2 * m, :3 * m]
+    E = np.eye(m)
+    M[m:3 * m, 3 * m:] = np.vstack([E, E])   # + λ in the rows of F⁺ and F⁻
+    M[3 * m:, :m] = np.diag(mu)
+    M[3 * m:, m:2 * m] = M[3 * m:, 2 * m:3 * m] = -E
     q = np.concatenate([b[:m], b[m:], -b[m:], np.zeros(m)])
     return M, q
 
