@@ -82,6 +82,21 @@ def test_lemke_and_pgs_simulate_the_same_run(k, run):
     np.testing.assert_allclose(other.x, run.x, atol=1e-7)
 
 
+def test_a_painleve_step_stops_the_simulation_with_the_reason(k):
+    """μ = 5 at the hand: when the hand lands, K_nn − μ|K_nt| < 0 for that contact (checked
+    here on the generated K), and the run stops there instead of picking one answer."""
+    values = dict(k.PARAMS, mu_hand_block=5.0)
+    p = np.array(list(values.values()))
+    r = simulate_task(k, p=p)
+    assert r.failure is not None and "painleve" in r.failure and "(approach)" in r.failure
+    x = r.x[-1]  # the state of the refused step
+    K = k.step_matrix(x, p)
+    m = len(k.CONTACTS)
+    assert K[0, 0] - 5.0 * abs(K[0, m]) <= 0
+    assert K[0, 0] - 0.6 * abs(K[0, m]) > 0  # the spec's μ = 0.6 is fine there
+    assert len(r.modes) == len(r.x) - 1 > 0
+
+
 @pytest.mark.slow
 def test_simulate_cli(tmp_path):
     out, plot = tmp_path / "push.json", tmp_path / "push.png"
@@ -99,3 +114,8 @@ def test_simulate_cli(tmp_path):
     notask.write_text(text[: text.index("  task:")])
     r = run_cli("simulate", notask, "-q", "-o", tmp_path / "gen", "--out", tmp_path / "y.json")
     assert r.returncode == 2 and "no contact_dynamics.task" in r.stderr
+    sticky = tmp_path / "sticky.yaml"
+    sticky.write_text(text.replace("face: top, mu: 0.6", "face: top, mu: 5"))
+    r = run_cli("simulate", sticky, "-q", "-o", tmp_path / "gen", "--out", tmp_path / "z.json")
+    assert r.returncode == 1 and "painleve" in r.stderr and "Painlevé-type" in r.stderr
+    assert json.loads((tmp_path / "z.json").read_text())["failure"].startswith("step 16")

@@ -33,8 +33,9 @@ words; a failed result carries no solution (``None``), never a wrong one.
 
 Painlevé-type instances: a contact whose normal compliance under sliding,
 ``K_nn − μ |K_nt|``, is not positive (the friction force of a sliding contact pulls it into
-the surface faster than the normal force pushes it out) makes the step problem have several
-solutions or none; both solvers refuse such an instance (``"painleve"``) before solving.
+the surface as fast as the normal force pushes it out, or faster) lets the step problem have
+several solutions, or none, for some b; both solvers refuse such an instance (``"painleve"``)
+before solving rather than return one answer of several.
 """
 
 from __future__ import annotations
@@ -315,7 +316,7 @@ def solve_contacts(K, b, mu, method: str = "lemke", *, check_tol: float = 1e-9, 
     if bad:
         i = bad[0]
         return _failed("painleve", f"contact {i + 1}: K_nn − μ|K_nt| = {K[i, i]:.6g} − {mu[i]:g}·"
-                       f"{abs(K[i, m + i]):.6g} ≤ 0, so the step problem has several solutions or none "
+                       f"{abs(K[i, m + i]):.6g} ≤ 0, so the step problem can have several solutions or none "
                        "(Painlevé-type)", 0, method)
     if method == "lemke":
         M, q = friction_lcp(K, b, mu)
