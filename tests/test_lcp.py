@@ -148,3 +148,15 @@ def test_friction_lcp_blocks():
     assert M.shape == (8, 8) and q.tolist() == [0, 1, 2, 3, -2, -3, 0, 0]
     np.testing.assert_array_equal(M[6:, :2], np.diag([0.1, 0.2]))
     np.testing.assert_array_equal(M[2:4, 6:], np.eye(2))
+
+
+def test_contact_problem_in_rationals_matches_floats():
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        m = int(rng.integers(1, 3))
+        mu = rng.uniform(0.1, 0.8, m)
+        K = _dominant(rng, 2 * m, 0.4 / (1 + mu.max()), symmetric=True)
+        b = rng.normal(size=2 * m)
+        a, e = solve_contacts(K, b, mu), solve_contacts(K, b, mu, exact=True)
+        assert a.ok and e.ok and a.modes == e.modes
+        np.testing.assert_allclose(e.F, a.F, atol=1e-12)
