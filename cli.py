@@ -137,6 +137,7 @@ numpy and CasADi kernels.
   nhgen describe examples/sphere_on_sphere.yaml      # states, inputs, forms, fields
   nhgen analyze examples/sphere_on_sphere.yaml       # controllability, P. Hall basis
   nhgen regrasp examples/planar3r_regrasp.yaml       # toss-and-catch plan with SKIP
+  nhgen simulate examples/push_block.yaml            # stick/slip time-stepping of a pushed block
 """
 
 

@@ -143,3 +143,13 @@ def test_casadi_kernels_agree_with_numpy(k):
         a = np.asarray(getattr(k, name)(*args, p))
         b = np.array(getattr(c, name)(*(ca.DM(list(v)) for v in (*args, p))), float).reshape(a.shape)
         np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12, err_msg=name)
+
+
+def test_object_matrices_carry_the_reaction_signs(k):
+    """Seed 003 eq. (43) prints W_t = [[1, 1], [0, 0]], W_n = [[0, 0], [1, 1]] without signs:
+    here the hand pushes the block down (−F_n1) and drags it with −F_t1, the floor pushes up
+    (+F_n2) and rubs with +F_t2; the joint limits do not act on the block."""
+    x = _random_state(np.random.default_rng(4))
+    p = _p(k)
+    np.testing.assert_array_equal(k.wn(x, p), [[0, 0, 0, 0], [-1, 1, 0, 0]])
+    np.testing.assert_array_equal(k.wt(x, p), [[-1, 1, 0, 0], [0, 0, 0, 0]])
