@@ -84,6 +84,12 @@ def lcp_residual(M, q, z) -> float:
 
 def _lexmin(rows: np.ndarray, tol) -> int:
     """Index of the lexicographically smallest row (entries within ``tol`` count as equal)."""
+    if rows.dtype != object:  # floats: one vectorised pass settles it unless the first column ties
+        first = rows[:, 0]
+        least = first.min()
+        ties = np.flatnonzero(first <= least + tol * (1 + abs(least)))
+        if len(ties) == 1:
+            return int(ties[0])
     candidates = np.arange(rows.shape[0])
     for k in range(rows.shape[1]):
         column = rows[candidates, k]
@@ -257,15 +263,15 @@ def friction_lcp(K, b, mu):
     return M, q
 
 
-def friction_residual(K, b, mu, F) -> float:
+def friction_residual(K, b, mu, F, lcp=None) -> float:
     """The friction LCP's residual at ``F = (F_n, F_t)``, with ``F⁺ = max(F_t, 0)``,
-    ``F⁻ = max(−F_t, 0)``, ``λ = |v_t|``."""
+    ``F⁻ = max(−F_t, 0)``, ``λ = |v_t|``; ``lcp``: its ``(M, q)`` if already built."""
     m = len(mu)
     F = np.asarray(F, float)
     v = np.asarray(K, float) @ F + np.asarray(b, float)
     Ft = F[m:]
     z = np.concatenate([F[:m], np.maximum(Ft, 0), np.maximum(-Ft, 0), np.abs(v[m:])])
-    M, q = friction_lcp(K, b, mu)
+    M, q = friction_lcp(K, b, mu) if lcp is None else lcp
     return lcp_residual(M, q, z)
 
 
@@ -318,8 +324,9 @@ def solve_contacts(K, b, mu, method: str = "lemke", *, check_tol: float = 1e-9, 
         return _failed("painleve", f"contact {i + 1}: K_nn − μ|K_nt| = {K[i, i]:.6g} − {mu[i]:g}·"
                        f"{abs(K[i, m + i]):.6g} ≤ 0, so the step problem can have several solutions or none "
                        "(Painlevé-type)", 0, method)
+    lcp = None
     if method == "lemke":
-        M, q = friction_lcp(K, b, mu)
+        lcp = M, q = friction_lcp(K, b, mu)
         result = lemke(M, q, check_tol=check_tol, **options)
         if not result.ok:
             return _failed(result.status, result.reason, result.iterations, method)
@@ -332,7 +339,7 @@ def solve_contacts(K, b, mu, method: str = "lemke", *, check_tol: float = 1e-9, 
     else:
         raise ValueError(f"method must be 'lemke' or 'pgs', got {method!r}")
     v = K @ F + b
-    residual = friction_residual(K, b, mu, F)
+    residual = friction_residual(K, b, mu, F, lcp)
     if residual > check_tol * (1 + np.abs(b).max()):
         return _failed("inaccurate", f"friction LCP residual {residual:.3g}", iterations, method)
     scale = 1 + np.abs(b).max()
