@@ -179,7 +179,7 @@ def _read_arm(reader, value, path) -> ArmSpec:
     n = len(links)
     limits = {}
     for key in ("q_min", "q_max", "tau_min", "tau_max"):
-        limits[key] = (_vector(reader, arm[key], path + (key,), n, f"one per joint, null for none", True)
+        limits[key] = (_vector(reader, arm[key], path + (key,), n, "one per joint, null for none", True)
                        if key in arm else (None,) * n)
     for lo_key, hi_key in (("q_min", "q_max"), ("tau_min", "tau_max")):
         for j, (lo, hi) in enumerate(zip(limits[lo_key], limits[hi_key])):
