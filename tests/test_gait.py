@@ -87,6 +87,8 @@ def test_gait_60_degrees_about_minus1_1_1(k):
     plan = plan_gait(k, [-1, 1, 1], np.radians(60))
     check_plan(k, plan, [-1, 1, 1], 60)
     assert plan.contact_error < 1e-9 and plan.contact_error_along < 5e-3
+    lifts = sum(1 for step in plan.steps if step.kind == "lift")  # flows grouped by stratum
+    assert lifts <= 3 * len(k.FINGERS) * (plan.segments + plan.correction_passes)
 
 
 @pytest.mark.slow

@@ -93,3 +93,66 @@ def test_closure_watch_bounds_the_exact_margin_and_refuses_a_lost_grasp(k):
     with pytest.raises(ForceClosureLost):
         for x in path[lost_at:]:
             watch.check(x[None], "S_B")
+
+
+def runs(flows, lifted):
+    """The maximal runs of consecutive flows on lifted generators (each one lift)."""
+    count, up = 0, False
+    for i, _ in flows:
+        if lifted[i] and not up:
+            count += 1
+        up = lifted[i]
+    return count
+
+
+@pytest.mark.parametrize("case", ["generic", "no_net_slide", "no_net_roll", "small_brackets"])
+def test_grouped_flows_reach_the_coordinates_on_the_generated_cfs_equation(k, case):
+    """grouped_flows' closed form, checked by flowing its flows through the generated CFS
+    equation (ls.flows_coordinates on phall_rhs_m4): all ten coordinates of degree <= 2 to
+    1e-14, with the lifted generators in K separate runs (K lifts) — 2 when the brackets are
+    small against the net slide, 3 when the net slide is zero."""
+    from gen.planners.motions import grouped_flows
+
+    view = finger_view(k, "c")
+    lifted = [":" in label for label in view.INPUTS]
+    assert lifted == [False, False, True, True]
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        h = rng.standard_normal(10) * np.r_[np.ones(4), 0.3 * np.ones(6)]
+        if case == "no_net_slide":
+            h[2:4] = 0.0
+        elif case == "no_net_roll":
+            h[0:2] = 0.0
+        elif case == "small_brackets":
+            h[4:] *= 1e-4
+        flows, lifts = grouped_flows(h, view.HALL_BASIS, lifted)
+        reached = ls.flows_coordinates(view, [i for i, _ in flows], [t for _, t in flows])
+        np.testing.assert_allclose(reached, h, atol=1e-14)
+        assert runs(flows, lifted) == lifts
+        if case == "no_net_slide":
+            assert lifts == 3  # two slides summing to zero cannot span the two sliding directions
+        elif case == "small_brackets":
+            assert lifts == 2  # the gait's regime: brackets of the order of a segment squared
+        else:
+            assert lifts in (2, 3)
+        assert len(flows) <= 24
+
+
+def test_grouped_flows_without_slides_and_at_order_one(k):
+    """No lifted coordinate needed: no lift; order 1 (degree-one coordinates only): one run of
+    each kind, the degree-one coordinates exact."""
+    from gen.planners.motions import grouped_flows
+
+    view = finger_view(k, "a")
+    lifted = [":" in label for label in view.INPUTS]
+    h = np.zeros(10)
+    h[[0, 1, 4]] = 0.2, -0.1, 0.03  # rolls and their bracket only
+    flows, lifts = grouped_flows(h, view.HALL_BASIS, lifted)
+    assert lifts == 0 and not any(lifted[i] for i, _ in flows)
+    np.testing.assert_allclose(ls.flows_coordinates(view, [i for i, _ in flows], [t for _, t in flows]), h,
+                               atol=1e-15)
+    h = np.array([0.2, -0.1, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0])
+    flows, lifts = grouped_flows(h, view.HALL_BASIS, lifted, order=1)
+    assert lifts == 1 and runs(flows, lifted) == 1
+    reached = ls.flows_coordinates(view, [i for i, _ in flows], [t for _, t in flows])
+    np.testing.assert_allclose(reached[:4], h[:4], atol=1e-15)

@@ -18,12 +18,14 @@ object: the fingers must gait). Stations (:func:`stations`): half the fingers at
    ``extended_fields``).
 3. Backward P. Hall coordinates h(1) by integrating the CFS equation ``ḣ = A(h) v`` (the
    generated ``phall_rhs_m<m>``, free nilpotent of order 2 on the finger's generators) from 0.
-4. Piecewise-constant controls realising h(1) on every coordinate of degree <= 2:
-   ``gen.planners.ls.realize_coordinates`` on the finger's view (bracket motions of eq. (11)
-   refined by Gauss–Newton in the free nilpotent group: exact there). Each single-input flow
-   becomes a step on its stratum: a rolling input on S_B (``roll``), a sliding input on S_B∖i
-   (``slide``) between a ``lift`` of the finger by ``lift_height`` and a ``lower`` (eqs.
-   (4)–(7): valid because eq. (5) holds; consecutive slides share one lift). The pose: one
+4. Piecewise-constant controls realising h(1) on every coordinate of degree <= 2, grouped by
+   stratum (``gen.planners.motions.grouped_flows``, closed form, exact in the free nilpotent
+   group of order 2): blocks of rolling inputs (on S_B, ``roll``) and of sliding inputs (on
+   S_B∖i, ``slide``, between a ``lift`` of the finger by ``lift_height`` and a ``lower``)
+   alternate, roll | slide | roll | slide | roll — two lifts per finger and segment (three
+   when its net slide is small against its brackets). Lifting, sliding and lowering is a
+   motion on S_B because eq. (5) holds (eqs. (4)–(7)), and a finger's flows commute with
+   every other finger's and the pose's, so each finger's flows form one group. The pose: one
    ``move`` on S_B with the constant body twist that reaches the segment's orientation.
 5. The steps are simulated stratum by stratum on the generated kernels
    (``gen.planners.strata.flow``). The finger systems are not nilpotent, so a pass ends
@@ -46,8 +48,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .closure import ClosureWatch, ForceClosureLost, grasp_margin
-from .ls import realize_coordinates
-from .motions import merge_flows
+from .ls import flows_coordinates
+from .motions import grouped_flows, merge_flows, parse_tree, tree_degree
 from .strata import flow_samples, lift, stratum_field
 
 STATION_ANGLE = np.radians(30.0)  # stations: this far from ±axis
@@ -168,7 +170,8 @@ def finger_view(k, finger):
     view = SimpleNamespace(HALL_BASIS=tuple(info["hall_basis"]), BASIS_INDEX=tuple(info["basis_index"]),
                            BASIS=tuple(info["basis"]), INPUTS=tuple(info["generators"]),
                            phall_rhs=getattr(k, info["phall_rhs"]),
-                           extended_fields=getattr(k, f"finger_fields_{finger}"), rows=rows, cols=cols, finger=finger)
+                           extended_fields=getattr(k, f"finger_fields_{finger}"), rows=rows, cols=cols, finger=finger,
+                           order=max(tree_degree(parse_tree(info["hall_basis"][j])) for j in info["basis_index"]))
     _VIEWS[key] = (k, view)
     return view
 
@@ -336,7 +339,11 @@ def _finger_pass(run, k, view, eta, deta, lift_height, p):
     """Steps 3–5 for one finger along (eta, deta): CFS coordinates, their flows, the steps.
     Returns the max |residual| of the realisation in the free nilpotent group."""
     h = path_coordinates(k, view, run.x, eta, deta, p)
-    flows, residual = realize_coordinates(view, h)
+    flows, _ = grouped_flows(h, view.HALL_BASIS, [":" in label for label in view.INPUTS], view.order)
+    # the realisation checked on the generated CFS equation (independent of the closed form)
+    reached = flows_coordinates(view, [i for i, _ in flows], [t for _, t in flows]) if flows else np.zeros_like(h)
+    coords = [j for j, label in enumerate(view.HALL_BASIS) if tree_degree(parse_tree(label)) <= view.order]
+    residual = float(np.max(np.abs(reached[coords] - h[coords])))
     finger = view.finger
     up = False
     for i, tau in merge_flows(flows, drop_zero=True):
