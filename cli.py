@@ -747,6 +747,11 @@ def cmd_gait(args) -> int:
           f"at least {plan.min_contacts} fingers in contact")
     print(f"  orientation error {plan.orientation_error:.3g} rad; contact coordinates within "
           f"{plan.contact_error:.3g} of the nominal path; worst force-closure margin {plan.worst_margin:.3g}")
+    if plan.clearance is not None or plan.fingertip_distance is not None:
+        tips = (f"fingertips at least {plan.fingertip_distance:.3g} apart ({' and '.join(plan.fingertip_pair)})"
+                if plan.fingertip_distance is not None else "fingertips not checked (not spheres)")
+        print(f"  lifted fingers clear the object by {plan.clearance:.3g}; {tips}" if plan.clearance is not None
+              else f"  {tips}")
     print(f"plan written to {out}")
     if args.plot:
         from gen.emit.write import atomic_path

@@ -13,3 +13,6 @@ grasp:
   friction: mu
   torsion: gamma
   min_contacts: 3
+  station_angle: 30   # degrees: the gait planner's stations from ±axis
+  lift_height: 0.1    # a lifted finger's gap
+  segment_angle: 3    # degrees: the most the object turns per planning segment

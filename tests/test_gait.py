@@ -23,8 +23,9 @@ pytestmark = pytest.mark.slow  # builds/derives for seconds per test: the full t
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "four_fingers_sphere.yaml"
-LIFT = 0.1  # the stated clearance of a lifted finger (plan_gait's default lift_height)
+LIFT = 0.1  # the stated clearance of a lifted finger (the example's grasp.lift_height)
 R_O, R_F = 4.0, 1.375  # examples/four_fingers_sphere.yaml
+STATION = np.radians(30.0)  # its grasp.station_angle
 
 
 def ball(u, v, r=R_O):
@@ -37,7 +38,7 @@ def nominal_goal(axis, degrees):
     a = np.asarray(axis, float) / np.linalg.norm(axis)
     th = -np.radians(degrees)
     out = []
-    for d in stations(a, 4):
+    for d in stations(a, 4, STATION):
         b = d * np.cos(th) + np.cross(a, d) * np.sin(th) + a * (a @ d) * (1 - np.cos(th))
         out.append((np.arcsin(b[2]), np.arctan2(-b[1], b[0])))
     return np.array(out)
@@ -72,6 +73,12 @@ def check_plan(k, plan, axis, degrees):
                 assert before[i] >= LIFT - 1e-12 and after[i] >= LIFT - 1e-12  # clears the object
     assert all(abs(plan.final[i]) < 1e-12 for i in gaps)  # every finger back in contact
     assert plan.worst_margin > 0.05 and plan.min_contacts == 3
+    # fingertip spheres apart: centres on the normal at r_o + r_f + h (hand-written chart); the
+    # plan's value is a minimum over more states (inside the steps too), so at most this one
+    tips = min(float(np.linalg.norm(ball(x[5 * i + 2], x[5 * i + 3], R_O + R_F + x[gaps[i]])
+                                    - ball(x[5 * j + 2], x[5 * j + 3], R_O + R_F + x[gaps[j]]))) - 2 * R_F
+               for x in plan.states for i in range(4) for j in range(i + 1, 4))
+    assert 0 < plan.fingertip_distance <= tips + 1e-12 and plan.fingertip_distance > tips - 1e-2
     lifted = {step.finger for step in plan.steps if step.kind == "lift"}
     assert lifted == set(k.FINGERS)  # every finger gaits
     goal = nominal_goal(axis, degrees)

@@ -156,3 +156,62 @@ def test_grouped_flows_without_slides_and_at_order_one(k):
     assert lifts == 1 and runs(flows, lifted) == 1
     reached = ls.flows_coordinates(view, [i for i, _ in flows], [t for _, t in flows])
     np.testing.assert_allclose(reached[:4], h[:4], atol=1e-15)
+
+
+R_O, R_F = 4.0, 1.375  # examples/four_fingers_sphere.yaml, written here by hand
+
+
+def ball(u, v, r):
+    """The object's chart c = r (cos u cos v, −cos u sin v, sin u), written here: a ball
+    centred at the origin, so the outward normal at (u, v) is c / r."""
+    return r * np.array([np.cos(u) * np.cos(v), -np.cos(u) * np.sin(v), np.sin(u)])
+
+
+def tip_distances(x):
+    """{(f, g): |c_f − c_g| − 2 r_f}, the centres from the hand-written chart: a fingertip of
+    radius r_f touching (or at gap h above) the ball at (u_o, v_o) has its centre on the
+    normal, at r_o + r_f + h from the ball's centre."""
+    centres = [ball(x[5 * i + 2], x[5 * i + 3], R_O + R_F + x[20 + i]) for i in range(4)]
+    return {(f, g): float(np.linalg.norm(centres[i] - centres[j])) - 2 * R_F
+            for i, f in enumerate("abcd") for j, g in enumerate("abcd") if i < j}
+
+
+def test_fingertip_watch_distances_match_the_ball_chart(k):
+    from gen.planners.gait import FingertipWatch
+
+    assert list(k.STATE[20:24]) == ["h_a", "h_b", "h_c", "h_d"]
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        x = initial_state(k, [0, 0, 1])
+        x[[2, 3, 7, 8, 12, 13, 17, 18]] += rng.uniform(-0.3, 0.3, 8)
+        x[20:24] = rng.uniform(0, 0.3, 4)
+        watch = FingertipWatch(k)
+        assert watch.check(x, None, all_pairs=True) == pytest.approx(min(tip_distances(x).values()), abs=1e-12)
+        expected = min(d for pair, d in tip_distances(x).items() if "b" in pair)
+        assert FingertipWatch(k).check(x, "b") == pytest.approx(expected, abs=1e-12)
+
+
+def test_a_gait_whose_fingertips_collide_is_refused(k):
+    """Finger c starts 32° from finger a (tips 0.21 apart by the ball chart) and is sent to a
+    station 20° from a's (there the tips would overlap): the plan is refused during a step."""
+    from gen.planners.gait import GaitError, plan_gait, sphere_chart, stations
+
+    d = stations([0, 0, 1], 4, np.radians(30))
+    a, c = d[0], d[2]
+    n = np.cross(a, c) / np.linalg.norm(np.cross(a, c))
+
+    def toward(degrees):
+        t = np.radians(degrees)
+        return a * np.cos(t) + np.cross(n, a) * np.sin(t)
+
+    x0 = initial_state(k, [0, 0, 1])
+    x0[12], x0[13] = sphere_chart(toward(32))
+    assert tip_distances(x0)[("a", "c")] == pytest.approx(2 * (R_O + R_F) * np.sin(np.radians(16)) - 2 * R_F)
+    assert tip_distances(x0)[("a", "c")] > 0.2
+    there = x0.copy()
+    there[12], there[13] = sphere_chart(toward(20))
+    assert tip_distances(there)[("a", "c")] < 0
+    directions = d.copy()
+    directions[2] = toward(20)
+    with pytest.raises(GaitError, match=r"fingertips a and c collide during step \d+ \((roll|slide|lift|lower) "):
+        plan_gait(k, [0, 0, 1], np.radians(6), x0=x0, directions=directions, segments=6)

@@ -99,6 +99,34 @@ def test_located_errors(tmp_path, old, new, line, key_path, expected):
     assert expected in err.expected, str(err)
 
 
+def test_gait_keys_default_and_are_read(tmp_path):
+    import sympy
+
+    spec = load(tmp_path, spec_text())
+    assert (spec.station_angle, spec.lift_height, spec.segment_angle) == (30, sympy.Rational(1, 10), 3)
+    spec = load(tmp_path, spec_text() + "  station_angle: 40\n  lift_height: r_f / 10\n  segment_angle: 30\n")
+    assert float(spec.station_angle) == 40 and float(spec.segment_angle) == 30
+    assert str(spec.lift_height) == "r_f/10"
+
+
+@pytest.mark.parametrize("line_text, key_path, expected", [
+    ("station_angle: 90", "grasp.station_angle", "an angle in degrees in (0, 90)"),
+    ("station_angle: 0", "grasp.station_angle", "an angle in degrees in (0, 90)"),
+    ("station_angle: -10", "grasp.station_angle", "the stations' angle from ±axis"),
+    ("station_angle: r_q", "grasp.station_angle", "unknown symbol 'r_q'"),
+    ("lift_height: 0", "grasp.lift_height", "a lift height > 0"),
+    ("lift_height: -r_f", "grasp.lift_height", "a lift height > 0"),
+    ("segment_angle: 30.5", "grasp.segment_angle", "an angle in degrees in (0, 30]"),
+    ("segment_angle: 0", "grasp.segment_angle", "an angle in degrees in (0, 30]"),
+])
+def test_gait_keys_located_errors(tmp_path, line_text, key_path, expected):
+    with pytest.raises(Exception) as info:
+        load(tmp_path, spec_text() + f"  {line_text}\n")
+    err = info.value
+    assert (getattr(err, "line", None), getattr(err, "key_path", None)) == (11, key_path), str(err)
+    assert expected in str(err), str(err)
+
+
 def test_fewer_than_two_fingers(tmp_path):
     text = spec_text().split("    - {name: b")[0] + "  min_contacts: 1\n"
     err = error(tmp_path, text)
@@ -113,6 +141,13 @@ def k(tmp_path_factory):
     result = generate(EXAMPLE, ("numpy",))
     write_tree_atomic(root / result.name, result.files)
     return load_kernels(root / result.name)
+
+
+def test_module_carries_the_gait_keys_and_fingertip_radii(k):
+    """The example's grasp.station_angle/lift_height/segment_angle (30°, 0.1, 3°) and its
+    fingertip radius r_f = 1.375, as the generated module's GAIT and FINGERTIP_RADII."""
+    assert k.GAIT == {"station_angle_deg": 30.0, "lift_height": 0.1, "segment_angle_deg": 3.0}
+    assert k.FINGERTIP_RADII == {f: R_F for f in FINGERS}
 
 
 FINGERS = "abcd"

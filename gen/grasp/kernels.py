@@ -94,7 +94,12 @@ def build_module(spec, progress=None, force=False):
                  "EXTENDED_DIMENSION": ext.dimension,
                  "FRICTION": _value(spec.friction, gs), "TORSION": _value(spec.torsion, gs),
                  "CONTACT_MODELS": {f.name: f.contact for f in spec.fingers},
-                 "OBJECT_SURFACE": spec.object.kind, "FINGER_LIE": finger_lie}
+                 "OBJECT_SURFACE": spec.object.kind, "FINGER_LIE": finger_lie,
+                 "FINGERTIP_RADII": {f.name: (_value(f.surface.shape["radius"], gs) if f.surface.kind == "sphere"
+                                              else None) for f in spec.fingers},
+                 "GAIT": {"station_angle_deg": _value(spec.station_angle, gs),
+                          "lift_height": _value(spec.lift_height, gs),
+                          "segment_angle_deg": _value(spec.segment_angle, gs)}}
     module = KernelModule(module.name, module.description, module.state, module.inputs, module.params,
                           module.domain, tuple(kernels), module.spec_hash, module.metadata, constants,
                           kind="grasp")

@@ -2,8 +2,10 @@
 
 Task: turn the object by ``angle`` about a palm-frame ``axis`` while every finger stays at its
 *station* (a fixed direction d_i in the palm frame, so the fingertips do not travel with the
-object: the fingers must gait). Stations (:func:`stations`): half the fingers at
-``STATION_ANGLE`` from +axis, the others at that angle from −axis, spread in azimuth.
+object: the fingers must gait). Stations (:func:`stations`): half the fingers at the spec's
+``grasp.station_angle`` from +axis, the others at that angle from −axis, spread in azimuth.
+The spec's ``grasp.lift_height`` and ``grasp.segment_angle`` (module constant ``GAIT``) are
+the lifted fingers' gap and the most the object turns per segment.
 
 1. Extended stratified system on S_B: the kernel ``extended_fields`` (eq. (14)). Its fields
    split: the object's twist V_po moves the pose only, and each finger's fields (its S_B
@@ -34,7 +36,9 @@ object: the fingers must gait). Stations (:func:`stations`): half the fingers at
    steps 2–5) run until the contact coordinates are within ``tol`` of the nominal goal.
 
 Force closure is checked along every step (:class:`ClosureWatch`), clearance of the lifted
-finger on the offset surface along every slide; a plan that loses force closure is refused.
+finger on the offset surface along every slide, and the distance of the moving fingertip to
+the others along every step (:class:`FingertipWatch`); a plan that loses force closure or
+makes two fingertips collide is refused.
 The object's orientation is moved only by V_po, whose fields commute with every contact field,
 so it ends at the target to integration tolerance whatever the contact errors are.
 """
@@ -52,9 +56,6 @@ from .ls import flows_coordinates
 from .motions import grouped_flows, merge_flows, parse_tree, tree_degree
 from .strata import flow_samples, lift, stratum_field
 
-STATION_ANGLE = np.radians(30.0)  # stations: this far from ±axis
-SEGMENT_ANGLE = np.radians(3.0)  # the object turns at most this much per segment (default)
-LIFT_HEIGHT = 0.1  # a lifted finger's gap (the clearance on the offset surface), in the spec's length unit
 CONTACT_TOL = 1e-10  # correction passes stop when every contact coordinate is this close to the goal
 CORRECTIONS = 4  # at most this many correction passes per finger after the last segment
 
@@ -92,6 +93,8 @@ class GaitPlan:
     correction_passes: int = 0
     realisation_residual: float = 0.0  # max |h(flows) − h(1)| in the free nilpotent group
     clearance: float | None = None  # min gap of a sliding finger over its sampled states
+    fingertip_distance: float | None = None  # min surface distance between two fingertip spheres (sampled states)
+    fingertip_pair: tuple | None = None  # the two fingers at that distance
     closure_hulls: int = 0  # exact margins computed (convex hulls)
     closure_samples: int = 0  # states at which force closure was checked
 
@@ -116,7 +119,16 @@ def quat_angle(a, b) -> float:
     return float(2 * np.arctan2(np.linalg.norm(d[1:]), abs(d[0])))  # well conditioned near 0
 
 
-def stations(axis, count, station_angle=STATION_ANGLE):
+def gait_settings(k) -> dict:
+    """The spec's gait keys (``GAIT``): station angle and segment angle in radians, lift height."""
+    gait = getattr(k, "GAIT", None)
+    if gait is None:
+        raise GaitError("the grasp module has no GAIT constant (station_angle, lift_height): regenerate it")
+    return {"station_angle": np.radians(gait["station_angle_deg"]), "lift_height": float(gait["lift_height"]),
+            "segment_angle": np.radians(gait["segment_angle_deg"])}
+
+
+def stations(axis, count, station_angle):
     """(count, 3) unit station directions in the palm frame: even fingers at ``station_angle``
     from +axis, odd ones from −axis, spread in azimuth."""
     a = np.asarray(axis, float) / np.linalg.norm(axis)
@@ -138,7 +150,10 @@ def sphere_chart(d):
     return np.arcsin(np.clip(d[2], -1, 1)), np.arctan2(-d[1], d[0])
 
 
-def initial_state(k, axis, station_angle=STATION_ANGLE):
+def initial_state(k, axis, station_angle=None):
+    """The object at the identity, each finger at the object point facing its station
+    (``station_angle`` in radians; default the spec's)."""
+    station_angle = gait_settings(k)["station_angle"] if station_angle is None else station_angle
     x = np.zeros(len(k.STATE))
     x[k.STATE.index("q_w")] = 1.0
     for i, d in enumerate(stations(axis, len(k.FINGERS), station_angle)):
@@ -275,6 +290,65 @@ def _finger_path(x, rows, values=None, rates=None, goal=None, hold=None):
     return eta, deta, nominal(1.0)[0]
 
 
+class FingertipWatch:
+    """Fingertip–fingertip distances along a plan (spherical fingertips, ``FINGERTIP_RADII``).
+
+    A fingertip's centre, in the object's frame, is its object point (``position_object_at_<f>``:
+    the contact point, or the point a lifted finger faces) plus ``(r_f + h)`` times the object's
+    outward unit normal there (``frame_object_at_<f>``'s third column): the fingertip touches
+    the object along that normal, or hovers at gap h above it. Two fingertips are apart when
+    their centres are more than r_i + r_j apart; :meth:`check` records the least surface
+    distance ``|c_i − c_j| − r_i − r_j`` of the moving finger to every other one over a step's
+    sampled states and raises :class:`GaitError` when it is negative (the tips overlap).
+    Fingertips that are not spheres are not checked (``skipped``)."""
+
+    def __init__(self, k, p=None):
+        self.k, self.p = k, p
+        radii = getattr(k, "FINGERTIP_RADII", None) or {}
+        self.radii = {f: r for f, r in radii.items() if r is not None}
+        self.skipped = [f for f in k.FINGERS if f not in self.radii]
+        self.distance, self.pair = np.inf, None
+
+    def centres(self, X, finger) -> np.ndarray:
+        """(S, 3) centres of ``finger``'s fingertip at the states X (S, n), object frame."""
+        X = np.atleast_2d(X)
+        points = np.asarray(getattr(self.k, f"position_object_at_{finger}")(X, self.p, check=False))
+        normal = np.asarray(getattr(self.k, f"frame_object_at_{finger}")(X, self.p, check=False))[..., 2]
+        normal = normal / np.linalg.norm(normal, axis=-1, keepdims=True)
+        gap = X[:, self.k.STATE.index(f"h_{finger}")]
+        return points + (self.radii[finger] + gap)[:, None] * normal
+
+    def check(self, X, finger, where="", all_pairs=False) -> float:
+        """The least distance of ``finger`` to the others (of every pair, ``all_pairs``) over
+        the states X (S, n); the other fingers do not move during a step, so their centres
+        are taken at X[0]."""
+        X = np.atleast_2d(X)
+        names = list(self.radii)
+        if all_pairs:
+            pairs = [(f, g) for i, f in enumerate(names) for g in names[i + 1:]]
+        elif finger in self.radii:
+            pairs = [(finger, g) for g in names if g != finger]
+        else:
+            return np.inf
+        cache = {}
+
+        def centres(f):
+            if f not in cache:
+                cache[f] = self.centres(X if all_pairs or f == finger else X[:1], f)
+            return cache[f]
+
+        worst = np.inf
+        for f, g in pairs:
+            d = float(np.min(np.linalg.norm(centres(f) - centres(g), axis=-1))) - self.radii[f] - self.radii[g]
+            if d < self.distance:
+                self.distance, self.pair = d, (f, g)
+            worst = min(worst, d)
+            if d < 0:
+                raise GaitError(f"fingertips {f} and {g} collide{' ' + where if where else ''}: their "
+                                f"spheres overlap by {-d:.3g}")
+        return worst
+
+
 @dataclass
 class _Run:
     """The simulation of a plan: steps, states, force closure, clearance."""
@@ -290,6 +364,7 @@ class _Run:
     states: list = field(default_factory=list)
     margins: list = field(default_factory=list)
     clearance: float = np.inf
+    tips: "FingertipWatch | None" = None
 
     def record(self, stratum, kind, inputs, duration, finger, field_fn, tau, rows=None):
         """Append a step and simulate it: flow ``field_fn`` for ``tau`` — on the whole state, or
@@ -298,7 +373,7 @@ class _Run:
         try:
             if kind in ("lift", "lower"):  # flows along the constant field ∂/∂h: x + τ ∂/∂h exactly
                 end = self.x + tau * field_fn(self.x)
-                X = np.array([self.x, end])
+                X = self.x + np.linspace(0.0, 1.0, self.samples)[:, None] * (end - self.x)
             elif rows is None:  # the field skips the domain check: it is made at the sampled states
                 end, X = flow_samples(field_fn, self.x, tau, self.samples, self.rtol, self.atol)
             else:
@@ -317,6 +392,8 @@ class _Run:
         if kind == "slide":
             h = self.k.STATE.index(f"h_{finger}")
             self.clearance = min(self.clearance, float(np.min(X[:, h])))
+        if self.tips is not None and finger is not None:
+            self.tips.check(X, finger, f"during step {len(self.steps)} ({kind} on {stratum}, finger {finger})")
         self.x = end
         self.states.append(end)
 
@@ -368,15 +445,20 @@ def _finger_pass(run, k, view, eta, deta, lift_height, p):
     return residual
 
 
-def plan_gait(k, axis, angle, segments=None, lift_height=LIFT_HEIGHT, x0=None, p=None, check=True, say=None,
-              rtol=1e-12, atol=1e-13, station_angle=STATION_ANGLE, directions=None, tol=CONTACT_TOL,
+def plan_gait(k, axis, angle, segments=None, lift_height=None, x0=None, p=None, check=True, say=None,
+              rtol=1e-12, atol=1e-13, station_angle=None, directions=None, tol=CONTACT_TOL,
               corrections=CORRECTIONS, samples=5):
     """Plan and simulate a gait turning the object by ``angle`` (rad) about ``axis`` (module doc).
 
+    ``lift_height``, ``station_angle`` (rad): default the spec's (``GAIT``); ``segments``:
+    default ``ceil(|angle| / segment_angle)``, at least 12.
     ``directions`` (N, 3): the stations (default :func:`stations` at ``station_angle``);
     ``x0``: the start (default: the object at the identity, each finger at the point facing its
     station); ``samples``: states per flow at which force closure is checked."""
     say = say or (lambda message: None)
+    settings = gait_settings(k)
+    lift_height = settings["lift_height"] if lift_height is None else lift_height
+    station_angle = settings["station_angle"] if station_angle is None else station_angle
     if getattr(k, "OBJECT_SURFACE", None) != "sphere":
         raise GaitError("the gait planner needs a sphere object (its chart is inverted in closed form)")
     axis = np.asarray(axis, float)
@@ -387,7 +469,7 @@ def plan_gait(k, axis, angle, segments=None, lift_height=LIFT_HEIGHT, x0=None, p
     axis = axis / np.linalg.norm(axis)
     fingers = list(k.FINGERS)
     n_f = len(fingers)
-    segments = segments or max(12, int(np.ceil(abs(angle) / SEGMENT_ANGLE)))
+    segments = segments or max(12, int(np.ceil(abs(angle) / settings["segment_angle"] - 1e-9)))
     dirs = stations(axis, n_f, station_angle) if directions is None else np.asarray(directions, float)
     dirs = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
     x = initial_state(k, axis, station_angle) if x0 is None else np.asarray(x0, float).copy()
@@ -398,6 +480,9 @@ def plan_gait(k, axis, angle, segments=None, lift_height=LIFT_HEIGHT, x0=None, p
     lifted_of = {f: next(s for s, d in k.STRATA.items() if d["lifted"] == [f]) for f in fingers}
     watch = ClosureWatch(k, p) if check else None
     run = _Run(k, p, x, watch, rtol, atol, samples)
+    if check:
+        run.tips = FingertipWatch(k, p)
+        run.tips.check(x, None, "at the start", all_pairs=True)
     run.states.append(x.copy())
     plan = GaitPlan(run.steps, segments, axis, angle, x.copy(), None, lift_height=lift_height)
     if check:  # the grasp must hold at the start on every stratum the gait uses
@@ -448,6 +533,8 @@ def plan_gait(k, axis, angle, segments=None, lift_height=LIFT_HEIGHT, x0=None, p
     plan.correction_passes = passes
     plan.realisation_residual = residual
     plan.clearance = run.clearance if np.isfinite(run.clearance) else None  # None: no finger slid
+    if run.tips is not None and np.isfinite(run.tips.distance):
+        plan.fingertip_distance, plan.fingertip_pair = run.tips.distance, run.tips.pair
     if check:
         run.margins.append(grasp_margin(k, x, "S_B", p))
         plan.closure_hulls, plan.closure_samples = watch.exact + 1, watch.samples + 1
@@ -474,6 +561,8 @@ def plan_json(plan: GaitPlan, k) -> dict:
         "contact_error_along": plan.contact_error_along,
         "correction_passes": plan.correction_passes,
         "clearance": plan.clearance,
+        "fingertip_distance": plan.fingertip_distance,
+        "fingertip_pair": list(plan.fingertip_pair) if plan.fingertip_pair else None,
         "worst_force_closure_margin": plan.worst_margin,
         "force_closure_samples": plan.closure_samples,
         "min_contacts": plan.min_contacts,

@@ -12,6 +12,11 @@ contact and come back (stratified finger gaiting; Goodwine n.d.-a, §2–3).
       torsion: gamma                            # soft fingers' torsion coefficient γ > 0, a length
                                                 # (|τ_n| <= γ f_n); required with soft_finger contacts
       min_contacts: 3                           # optional; default: all fingers but one
+      station_angle: 30                         # optional, degrees in (0, 90): the gait planner's
+                                                # stations, this far from ±axis (default 30)
+      lift_height: 0.1                          # optional length > 0: a lifted finger's gap (default 1/10)
+      segment_angle: 3                          # optional, degrees in (0, 30]: the most the object
+                                                # turns per planning segment (default 3)
 
 A *stratum* is a set I of fingers in contact: ``S_B`` (every finger, the bottom stratum) and
 ``S_<names>`` for the others. The spec allows the contact sets with at least ``min_contacts``
@@ -31,6 +36,9 @@ from .base import SpecBase, parameter_values, read_common
 from .rolling import FingerSpec, SurfaceSpec, read_finger_items, read_surface_spec
 
 DEFAULT_FRICTION = sympy.Rational(1, 2)
+DEFAULT_STATION_ANGLE = sympy.Integer(30)  # degrees
+DEFAULT_LIFT_HEIGHT = sympy.Rational(1, 10)  # the spec's length unit
+DEFAULT_SEGMENT_ANGLE = sympy.Integer(3)  # degrees
 BOTTOM = "S_B"
 
 
@@ -54,6 +62,9 @@ class GraspSpec(SpecBase):
     torsion: sympy.Expr  # 0 when no finger is soft
     min_contacts: int
     strata: tuple[Stratum, ...]  # S_B first, then fewer contacts, each size in spec order
+    station_angle: sympy.Expr = DEFAULT_STATION_ANGLE  # degrees: the gait planner's stations from ±axis
+    lift_height: sympy.Expr = DEFAULT_LIFT_HEIGHT  # a lifted finger's gap
+    segment_angle: sympy.Expr = DEFAULT_SEGMENT_ANGLE  # degrees: the most the object turns per segment
 
     @property
     def finger_names(self) -> tuple[str, ...]:
@@ -82,8 +93,10 @@ def read_grasp_spec(reader, data: dict, text: str) -> GraspSpec:
     common = read_common(reader, data, ("grasp",), (), "a grasp spec")
     path = ("grasp",)
     g = reader.mapping(data["grasp"], path, "a mapping with the keys object, fingers "
-                       "(and optionally friction, min_contacts)")
-    reader.check_keys(g, path, ("object", "fingers"), ("friction", "torsion", "min_contacts"), "the grasp")
+                       "(and optionally friction, torsion, min_contacts, station_angle, lift_height, "
+                       "segment_angle)")
+    reader.check_keys(g, path, ("object", "fingers"), ("friction", "torsion", "min_contacts", "station_angle",
+                                                       "lift_height", "segment_angle"), "the grasp")
     obj = read_surface_spec(reader, g["object"], path + ("object",), "the object")
     fingers = _read_fingers(reader, g["fingers"], path + ("fingers",))
     friction = DEFAULT_FRICTION
@@ -117,8 +130,28 @@ def read_grasp_spec(reader, data: dict, text: str) -> GraspSpec:
                                f"would be allowed, and {why}",
                                f"raise min_contacts to {need}" + (" or make those fingers soft_finger"
                                                                   if hard and need == 3 else ""))
+    station_angle = _angle(reader, g, path + ("station_angle",), DEFAULT_STATION_ANGLE, 90, False,
+                           "the stations' angle from ±axis")
+    lift_height = _positive_constant(reader, g, path + ("lift_height",), "a lift height > 0 (a length: the "
+                                     "gap of a lifted finger)", DEFAULT_LIFT_HEIGHT)
+    segment_angle = _angle(reader, g, path + ("segment_angle",), DEFAULT_SEGMENT_ANGLE, 30, True,
+                           "the most the object turns per planning segment")
     return GraspSpec(**common, parameters=parameter_values(reader), source_text=text, object=obj,
-                     fingers=fingers, friction=friction, torsion=torsion, min_contacts=min_contacts, strata=strata)
+                     fingers=fingers, friction=friction, torsion=torsion, min_contacts=min_contacts, strata=strata,
+                     station_angle=station_angle, lift_height=lift_height, segment_angle=segment_angle)
+
+
+def _angle(reader, g, path, default, top, closed, what):
+    """An angle in degrees at ``path`` in (0, top) (``closed``: (0, top]), or ``default``."""
+    if path[-1] not in g:
+        return default
+    expected = f"an angle in degrees in (0, {top}{']' if closed else ')'}: {what}"
+    value = reader.expr(g[path[-1]], path)
+    number = reader.value_of(value)
+    degrees = float(number) if number is not None and number.is_extended_real else None
+    if degrees is None or not (0 < degrees < top or closed and degrees == top):
+        raise reader.error(path, expected, str(value) if number is None else reader.show(value, number))
+    return value
 
 
 def _positive_constant(reader, g, path, expected, default=None):
