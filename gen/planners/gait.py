@@ -52,7 +52,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .closure import ClosureWatch, ForceClosureLost, grasp_margin
-from .ls import flows_coordinates
+from .ls import flows_coordinates, realize_coordinates
 from .motions import grouped_flows, merge_flows, parse_tree, tree_degree
 from .strata import flow_samples, lift, stratum_field
 
@@ -412,11 +412,19 @@ def _finger_field(k, view, x, column, sign, p):
     return field_fn
 
 
-def _finger_pass(run, k, view, eta, deta, lift_height, p):
+def _finger_pass(run, k, view, eta, deta, lift_height, p, realisation="grouped"):
     """Steps 3–5 for one finger along (eta, deta): CFS coordinates, their flows, the steps.
-    Returns the max |residual| of the realisation in the free nilpotent group."""
+    Returns the max |residual| of the realisation in the free nilpotent group.
+
+    ``realisation``: ``"grouped"`` (:func:`grouped_flows`, the default) or ``"single"``
+    (``gen.planners.ls.realize_coordinates``: eq. (11)'s bracket motions for every coordinate
+    refined by Gauss–Newton, flows of the two strata interleaved — the one-system LS
+    machinery, kept as the benchmark's baseline)."""
     h = path_coordinates(k, view, run.x, eta, deta, p)
-    flows, _ = grouped_flows(h, view.HALL_BASIS, [":" in label for label in view.INPUTS], view.order)
+    if realisation == "single":
+        flows = merge_flows(realize_coordinates(view, h, order=view.order)[0], drop_zero=True)
+    else:
+        flows, _ = grouped_flows(h, view.HALL_BASIS, [":" in label for label in view.INPUTS], view.order)
     # the realisation checked on the generated CFS equation (independent of the closed form)
     reached = flows_coordinates(view, [i for i, _ in flows], [t for _, t in flows]) if flows else np.zeros_like(h)
     coords = [j for j, label in enumerate(view.HALL_BASIS) if tree_degree(parse_tree(label)) <= view.order]
@@ -447,7 +455,7 @@ def _finger_pass(run, k, view, eta, deta, lift_height, p):
 
 def plan_gait(k, axis, angle, segments=None, lift_height=None, x0=None, p=None, check=True, say=None,
               rtol=1e-12, atol=1e-13, station_angle=None, directions=None, tol=CONTACT_TOL,
-              corrections=CORRECTIONS, samples=5):
+              corrections=CORRECTIONS, samples=5, realisation="grouped"):
     """Plan and simulate a gait turning the object by ``angle`` (rad) about ``axis`` (module doc).
 
     ``lift_height``, ``station_angle`` (rad): default the spec's (``GAIT``); ``segments``:
@@ -464,6 +472,8 @@ def plan_gait(k, axis, angle, segments=None, lift_height=None, x0=None, p=None, 
     axis = np.asarray(axis, float)
     if np.linalg.norm(axis) == 0:
         raise GaitError("the rotation axis must not be zero")
+    if realisation not in ("grouped", "single"):
+        raise GaitError(f"realisation: expected 'grouped' or 'single'; got {realisation!r}")
     if not lift_height > 0:
         raise GaitError(f"the lift height must be positive; got {lift_height!r}")
     axis = axis / np.linalg.norm(axis)
@@ -507,7 +517,7 @@ def plan_gait(k, axis, angle, segments=None, lift_height=None, x0=None, p=None, 
         for view, d in zip(views, dirs):
             values, rates = _nominal(axis, angle, q0, d, segments, seg, run.x[view.rows][3])
             eta, deta, goal = _finger_path(run.x, view.rows, values, rates, hold=x_start[view.rows])
-            residual = max(residual, _finger_pass(run, k, view, eta, deta, lift_height, p))
+            residual = max(residual, _finger_pass(run, k, view, eta, deta, lift_height, p, realisation))
             goals.append(goal)
             along = max(along, float(np.max(np.abs(run.x[view.rows] - goal))))
         if seg % max(1, segments // 10) == 0:
@@ -519,7 +529,7 @@ def plan_gait(k, axis, angle, segments=None, lift_height=None, x0=None, p=None, 
             if error <= tol:
                 break
             eta, deta, _ = _finger_path(run.x, view.rows, goal=goal)
-            residual = max(residual, _finger_pass(run, k, view, eta, deta, lift_height, p))
+            residual = max(residual, _finger_pass(run, k, view, eta, deta, lift_height, p, realisation))
             passes += 1
             if float(np.max(np.abs(run.x[view.rows] - goal))) >= error:
                 break
