@@ -120,10 +120,8 @@ def test_gait_keys_default_and_are_read(tmp_path):
     ("segment_angle: 0", "grasp.segment_angle", "an angle in degrees in (0, 30]"),
 ])
 def test_gait_keys_located_errors(tmp_path, line_text, key_path, expected):
-    with pytest.raises(Exception) as info:
-        load(tmp_path, spec_text() + f"  {line_text}\n")
-    err = info.value
-    assert (getattr(err, "line", None), getattr(err, "key_path", None)) == (11, key_path), str(err)
+    err = error(tmp_path, spec_text() + f"  {line_text}\n")
+    assert (err.line, err.key_path) == (11, key_path), str(err)
     assert expected in str(err), str(err)
 
 
