@@ -47,6 +47,8 @@ PROBLEM_KINDS = {kind.kind: kind for kind in (
                 "a planar 3-R arm tossing a bar and catching it at a new grasp (regrasp:)"),
     ProblemKind("grasp", ("grasp",), "gen.spec.grasp:read_grasp_spec", "gen.grasp:build_module",
                 ("analyze", "gait"), "fingers holding one object, breaking and making contact (grasp:)"),
+    ProblemKind("throw", ("throw",), "gen.spec.throw:read_throw_spec", "gen.throw:build_module", ("throw",),
+                "a planar arm throwing a ball that rolls between two fingers until it leaves (throw:)"),
     ProblemKind("rolling", (), "gen.spec.rolling:read_rolling_spec", "gen.pipeline:rolling_module",
                 ANALYSIS, "an object and fingers rolling on each other (object:, fingers:)"),
 )}

@@ -1,0 +1,305 @@
+"""Simulating throws on the generated ``throw`` kernels (numpy, scipy; no sympy).
+
+A throw has three phases (README, "Throwing"):
+
+1. held: until the holding finger opens at ``t_open`` the ball sits at ``y = start`` in the hand;
+2. rolling: the ball rolls between the two fingers, ``(ẏ, ÿ) = rhs(t, x)``, until the first of
+   the events — the normal force N reaches 0 from above (``normal force``), the ball reaches the
+   fingertips ``y = finger_length`` (``fingertip``) or rolls back to the palm ``y = 0`` (``palm``,
+   a failed throw); ``at opening`` when N ≤ 0 already when the finger opens; ``end of motion``
+   when none happens before the arm motion ends (a failed throw);
+3. flight: free flight under gravity from the ball's world state at release until it crosses
+   the net's plane ``x = distance``.
+
+Many throws (one per opening time) are integrated together: each trial's ODE runs in its own
+time ``τ = t − t_open,i`` from the same start, so the batch is one smooth system for DOP853
+(``scipy.integrate.solve_ivp``); each trial's first event is then found on the dense output —
+a sign change on the integrator's steps (each cut in :data:`SUBSTEPS`), refined by Brent's
+method on the interpolant to :data:`EVENT_XTOL` seconds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+SUBSTEPS = 8           # sign checks per integrator step on the dense output
+EVENT_XTOL = 1e-13     # Brent's absolute tolerance on an event time [s]
+RTOL, ATOL = 1e-11, 1e-13
+CAUSES = ("normal force", "fingertip", "palm", "at opening", "end of motion")
+RELEASED = ("normal force", "fingertip", "at opening")  # the causes that throw the ball
+
+
+@dataclass(frozen=True)
+class RollingModel:
+    """What the rolling phase integrates: ``rhs(t, x)`` → (…, 2) = (ẏ, ÿ) and
+    ``normal(t, x)`` → (…,) the normal force N, both batched over leading axes
+    (``t`` (…, 1), ``x`` (…, 2))."""
+
+    rhs: object
+    normal: object
+
+
+def kernel_model(k, p=None) -> RollingModel:
+    """The rolling model of a generated throw module along its arm motion."""
+    return RollingModel(lambda t, x: k.rhs(t, x, p), lambda t, x: k.contact_forces(t, x, p)[..., 2])
+
+
+def fixed_hand_model(k, hand, p=None) -> RollingModel:
+    """The rolling model for a hand motion constant in hand components (``hand``, 12 values:
+    a′, ω′, ω̇′, g′), by the generic ``ball_in_hand`` kernel."""
+    hand = np.asarray(hand, float)
+
+    def rhs(t, x):
+        return np.stack([x[..., 1], k.ball_in_hand(x, hand, p)[..., 0]], axis=-1)
+
+    return RollingModel(rhs, lambda t, x: k.ball_in_hand(x, hand, p)[..., 3])
+
+
+@dataclass(frozen=True)
+class Rolled:
+    """Per trial (n,): ``t_release`` [s] (nan for ``end of motion``), ``cause`` (:data:`CAUSES`),
+    ``x_release`` (n, 2) the ball's (y, ẏ) then; ``sol``: the batched dense output in τ."""
+
+    t_open: np.ndarray
+    t_release: np.ndarray
+    cause: tuple
+    x_release: np.ndarray
+    sol: object = field(repr=False, default=None)
+
+
+def _first_crossings(tau, values, directions):
+    """Index j of the first grid interval [τ_j, τ_j+1] where each trial's event function changes
+    sign in its direction (−1: from > 0 to ≤ 0; +1: from < 0 to ≥ 0); -1 where none.
+    ``values`` (n, T); returns (n,)."""
+    a, b = values[:, :-1], values[:, 1:]
+    cross = (a > 0) & (b <= 0) if directions < 0 else (a < 0) & (b >= 0)
+    has = cross.any(axis=1)
+    return np.where(has, cross.argmax(axis=1), -1)
+
+
+def _brent(f, lo, hi):
+    from scipy.optimize import brentq
+
+    return brentq(f, lo, hi, xtol=EVENT_XTOL, rtol=4 * np.finfo(float).eps, maxiter=200)
+
+
+def _grid(sol, end):
+    steps = np.asarray(sol.ts, float)
+    fine = [np.linspace(a, b, SUBSTEPS, endpoint=False) for a, b in zip(steps[:-1], steps[1:])]
+    return np.unique(np.concatenate(fine + [[end]]))
+
+
+def _integrate(fun, y0, end):
+    from scipy.integrate import solve_ivp
+
+    result = solve_ivp(fun, (0.0, end), y0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True)
+    if result.status != 0:
+        raise RuntimeError(f"the integration failed: {result.message}")
+    return result.sol
+
+
+def roll(model: RollingModel, t_open, start: float, t_end: float, finger_length: float, v0: float = 0.0) -> Rolled:
+    """The rolling phase of one throw per entry of ``t_open`` (n,), from ``(y, ẏ) = (start, v0)``
+    at t_open until its first event (module docstring), at the latest ``t_end``."""
+    t_open = np.atleast_1d(np.asarray(t_open, float))
+    n = len(t_open)
+    x0 = np.array([start, v0], float)
+    horizon = float(t_end - t_open.min())
+    if not horizon > 0:
+        raise ValueError(f"the hand opens at or after the end of the motion ({t_open.min():g} >= {t_end:g})")
+
+    def fun(tau, z):
+        return model.rhs((t_open + tau)[:, None], z.reshape(n, 2)).reshape(-1)
+
+    sol = _integrate(fun, np.tile(x0, n), horizon)
+    tau = _grid(sol, horizon)
+    X = sol(tau).reshape(n, 2, len(tau)).transpose(0, 2, 1)          # (n, T, 2)
+    times = t_open[:, None] + tau[None, :]
+    inside = tau[None, :] <= (t_end - t_open)[:, None]                # each trial's own motion window
+    normal = model.normal(times[..., None], X)
+    big = np.inf
+    events = ((normal, -1, 0), (X[..., 0] - finger_length, +1, 1), (X[..., 0], -1, 2))
+    best_tau = np.full(n, big)
+    best_cause = np.full(n, 4)
+    n0 = np.asarray(model.normal(t_open[:, None], np.broadcast_to(x0, (n, 2))))
+    for i in range(n):
+        if n0[i] <= 0:
+            best_tau[i], best_cause[i] = 0.0, 3
+            continue
+        valid = inside[i]
+        last = int(valid.sum())  # grid points inside the window
+        for values, direction, cause in events:
+            j = int(_first_crossings(tau[None, :last], values[i:i + 1, :last], direction)[0])
+            if j < 0 or tau[j] >= best_tau[i]:
+                continue
+
+            def f(s, i=i, values=values, cause=cause):
+                x = sol(s).reshape(n, 2)[i]
+                if cause == 0:
+                    return float(model.normal(np.array([t_open[i] + s]), x))
+                return float(x[0] - (finger_length if cause == 1 else 0.0))
+
+            root = _brent(f, tau[j], tau[j + 1])
+            if root < best_tau[i]:
+                best_tau[i], best_cause[i] = root, cause
+    t_release = np.where(np.isfinite(best_tau), t_open + best_tau, np.nan)
+    x_rel = np.full((n, 2), np.nan)
+    for i in range(n):
+        if np.isfinite(best_tau[i]):
+            x_rel[i] = sol(best_tau[i]).reshape(n, 2)[i]
+    return Rolled(t_open, t_release, tuple(CAUSES[c] for c in best_cause), x_rel, sol)
+
+
+@dataclass(frozen=True)
+class Flight:
+    """Per trial (n,): ``t`` the time of flight to the plane (nan: never reaches it),
+    ``position`` (n, 3) where it crosses, ``velocity`` (n, 3) then."""
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+
+
+def fly(position, velocity, gravity, plane_x: float) -> Flight:
+    """Free flight of each ball from ``position``, ``velocity`` (n, 3) under ``gravity`` (3,)
+    until it crosses the plane ``x = plane_x`` moving in +x (integrated with DOP853, the
+    crossing found on the dense output like the release)."""
+    position, velocity = np.atleast_2d(position).astype(float), np.atleast_2d(velocity).astype(float)
+    gravity = np.asarray(gravity, float)
+    n = len(position)
+    out_t = np.full(n, np.nan)
+    out_p = np.full((n, 3), np.nan)
+    out_v = np.full((n, 3), np.nan)
+    gap = plane_x - position[:, 0]
+    going = (velocity[:, 0] > 0) & (gap >= 0) & np.isfinite(gap)
+    if not going.any():
+        return Flight(out_t, out_p, out_v)
+    # A horizon long enough for every trial: the x motion is unforced unless gravity has an x part.
+    vx, gx = velocity[going, 0], gravity[0]
+    reach = gap[going] / vx if gx == 0 else (np.sqrt(vx ** 2 + 2 * gx * gap[going]) - vx) / gx
+    horizon = float(np.nanmax(np.where(np.isfinite(reach), reach, 0.0))) * 1.25 + 1e-3
+    idx = np.flatnonzero(going)
+    m = len(idx)
+    z0 = np.concatenate([position[idx], velocity[idx]], axis=1).reshape(-1)
+
+    def fun(tau, z):
+        z = z.reshape(m, 6)
+        return np.concatenate([z[:, 3:], np.broadcast_to(gravity, (m, 3))], axis=1).reshape(-1)
+
+    sol = _integrate(fun, z0, horizon)
+    tau = _grid(sol, horizon)
+    Z = sol(tau).reshape(m, 6, len(tau))
+    first = _first_crossings(tau, Z[:, 0, :] - plane_x, +1)
+    for k, i in enumerate(idx):
+        j = first[k]
+        if j < 0:
+            continue
+        root = _brent(lambda s: float(sol(s).reshape(m, 6)[k, 0] - plane_x), tau[j], tau[j + 1])
+        state = sol(root).reshape(m, 6)[k]
+        out_t[i], out_p[i], out_v[i] = root, state[:3], state[3:]
+    return Flight(out_t, out_p, out_v)
+
+
+@dataclass(frozen=True)
+class Throws:
+    """One entry per trial: the rolling phase, the release state in the world frame
+    (``position``, ``velocity`` (n, 3), ``spin`` (n,)), the flight and whether the ball went
+    through the net (``hit``) and how far from its centre it crossed the plane (``miss``)."""
+
+    rolled: Rolled
+    position: np.ndarray
+    velocity: np.ndarray
+    spin: np.ndarray
+    flight: Flight
+    miss: np.ndarray
+    hit: np.ndarray
+
+
+def _target(k):
+    target = k.THROW["target"]
+    return target["distance"], target["height"], target["radius"]
+
+
+def _gravity(k, p):
+    values = dict(zip(k.PARAMS, np.asarray(p, float) if p is not None else k.PARAMS.values()))
+    return np.array([0.0, -values["g"], 0.0])
+
+
+def _land(k, p, rolled, world):
+    distance, height, radius = _target(k)
+    flight = fly(world[:, :3], world[:, 3:6], _gravity(k, p), distance)
+    miss = np.hypot(flight.position[:, 1] - height, flight.position[:, 2])
+    miss = np.where(np.isfinite(miss), miss, np.inf)
+    return Throws(rolled, world[:, :3], world[:, 3:6], world[:, 6], flight, miss, miss <= radius)
+
+
+def throws(k, t_open, p=None) -> Throws:
+    """Throws of the module ``k``'s arm motion with the hand opening at each of ``t_open`` (n,)."""
+    c = k.THROW
+    rolled = roll(kernel_model(k, p), t_open, c["start"], c["duration"], c["finger_length"])
+    world = np.full((len(rolled.t_open), 7), np.nan)
+    ok = np.array([cause in RELEASED for cause in rolled.cause])
+    if ok.any():
+        world[ok] = k.ball_world(rolled.t_release[ok, None], rolled.x_release[ok], p)
+    return _land(k, p, rolled, world)
+
+
+def rigid_throws(k, t_open, p=None) -> Throws:
+    """The baseline without rolling: the ball leaves the hand at ``t_open`` with the hand's
+    velocity at its start position (no rolling phase)."""
+    c = k.THROW
+    t_open = np.atleast_1d(np.asarray(t_open, float))
+    x = np.broadcast_to(np.array([c["start"], 0.0]), (len(t_open), 2))
+    rolled = Rolled(t_open, t_open.copy(), ("at opening",) * len(t_open), np.array(x))
+    return _land(k, p, rolled, k.ball_world(t_open[:, None], x, p))
+
+
+def rigid_nominal(k, near: float, p=None, samples: int = 600) -> float | None:
+    """The opening time of the rigid baseline that sends the ball through the net's centre: the
+    root of (crossing height − net height) nearest ``near`` among ``samples`` evenly spaced
+    opening times, refined by Brent's method (to 1e-9 s); None if no opening time crosses it."""
+    from scipy.optimize import brentq
+
+    c = k.THROW
+    height = c["target"]["height"]
+    t = np.linspace(0.0, c["duration"], samples, endpoint=False)
+
+    def heights(times):
+        return rigid_throws(k, times, p).flight.position[:, 1] - height
+
+    h = heights(t)
+    sign = np.flatnonzero(np.isfinite(h[:-1]) & np.isfinite(h[1:]) & (np.sign(h[:-1]) != np.sign(h[1:])))
+    if not len(sign):
+        return None
+    j = sign[np.argmin(np.abs(t[sign] - near))]
+    return float(brentq(lambda s: float(heights(np.array([s]))[0]), t[j], t[j + 1], xtol=1e-9))
+
+
+def limits(k, p=None, samples: int = 4001) -> dict:
+    """The end effector's largest speed and acceleration over [0, duration] (on ``samples``
+    evenly spaced times) against the spec's limits."""
+    c = k.THROW
+    t = np.linspace(0.0, c["duration"], samples)
+    pose = k.hand_pose(t[:, None], p)
+    speed = np.hypot(pose[:, 3], pose[:, 4])
+    accel = np.hypot(pose[:, 5], pose[:, 6])
+    lim = c["limits"]
+    return {"max_speed": float(speed.max()), "t_max_speed": float(t[speed.argmax()]),
+            "max_acceleration": float(accel.max()), "t_max_acceleration": float(t[accel.argmax()]),
+            "speed_limit": lim["speed"], "acceleration_limit": lim["acceleration"],
+            "within": bool(speed.max() <= lim["speed"] and accel.max() <= lim["acceleration"])}
+
+
+def timing_trials(k, trials: int, seed: int, sigma: float, p=None, rigid_open: float | None = None):
+    """``(noise (trials,), rolling Throws, rigid Throws or None)``: each throw's opening time is
+    its nominal time plus the same seeded Gaussian noise ``noise`` of standard deviation
+    ``sigma`` [s] (numpy's ``default_rng(seed)``), clipped to the motion: the spec's opening time
+    for the rolling throws, ``rigid_open`` (see :func:`rigid_nominal`) for the rigid baseline."""
+    c = k.THROW
+    noise = sigma * np.random.default_rng(seed).standard_normal(trials)
+    last = c["duration"] * (1 - 1e-9)
+    rolling = throws(k, np.clip(c["open"] + noise, 0.0, last), p)
+    rigid = None if rigid_open is None else rigid_throws(k, np.clip(rigid_open + noise, 0.0, last), p)
+    return noise, rolling, rigid
