@@ -499,6 +499,62 @@ def cmd_regrasp(args) -> int:
     return _finish(args, plan, plot)
 
 
+def timing_noise(text) -> float:
+    """``throw --timing-noise``: a standard deviation in seconds, finite and >= 0."""
+    value = _finite(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a standard deviation >= 0 [s]; got {text!r}")
+    return value
+
+
+def trial_count(text) -> int:
+    """``throw --trials``: a whole number >= 0 (0: the nominal throw only)."""
+    value = _whole(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0; got {text!r}")
+    return value
+
+
+def cmd_throw(args) -> int:
+    """Simulate a throw: spec, kernels (regenerated when stale), report, throw.json, plot."""
+    from gen.planners import throw as throwing
+
+    clash = _outputs_clash(args)
+    if clash:
+        print(f"nhgen: {clash}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from gen.kinds import kind_for_command, kind_of
+    from gen.spec import load_spec
+
+    spec = load_spec(args.spec)
+    if "throw" not in kind_of(spec).commands:
+        wanted = kind_for_command("throw")
+        print(f"nhgen: {args.spec} is not a {wanted.kind} spec (it has no top-level '{wanted.keys[0]}:' "
+              "section)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    folder, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
+    noise = k.THROW["noise"]
+    trials = noise["trials"] if args.trials is None else args.trials
+    seed_ = noise["seed"] if args.seed is None else args.seed
+    sigma = noise["timing"] if args.timing_noise is None else args.timing_noise
+    data, lines, runs = throwing.report(k, None, trials, seed_, sigma, spec.name, _progress(args.quiet))
+    out = _write_json(args.out, data)
+    for line in lines:
+        print(line)
+    print(f"throw written to {out}")
+    if args.plot:
+        from gen.emit.write import atomic_path
+
+        with atomic_path(args.plot) as tmp:
+            throwing.plot_throw(k, runs, tmp, f"{spec.name}: released at t = {data['nominal']['t_release'] or float('nan'):.4f} s "
+                                f"({data['nominal']['cause']})")
+        print(f"plot written to {args.plot}")
+    if data["nominal"]["cause"] not in throwing.RELEASED:
+        print(f"nhgen: {spec.name}: the ball is not thrown ({data['nominal']['cause']})", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
 def cmd_analyze(args) -> int:
     from gen.contact import build_system
     from gen.lie.report import format_report
@@ -896,6 +952,32 @@ def build_parser() -> argparse.ArgumentParser:
     rg.add_argument("--chunk-size", type=chunk_size, default=10_000, metavar="N",
                     help="samples per task, a multiple of 250 (default 10000); the result does not depend on it")
     rg.set_defaults(func=cmd_regrasp)
+
+    th = sub.add_parser("throw", parents=[shared["kernels"], shared["quiet"]], help="simulate a throw of a throw: spec",
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        description="Simulate SPEC's throw (a 'throw:' spec) on its generated kernels: the ball is "
+                                    "held until the hand opens, rolls between the two fingers until the normal "
+                                    "force reaches zero (or it reaches the fingertips), then flies to the net's "
+                                    "plane. Prints the release time, velocity and where the ball crosses the "
+                                    "net's plane, the end effector's largest speed and acceleration against the "
+                                    "limits, and, over --trials throws with seeded timing noise on the opening, "
+                                    "the hit rate (and that of a rigid release without rolling). The kernels are "
+                                    "(re)generated first when missing or stale. Exit 1 when the nominal ball is "
+                                    "not thrown.",
+                        epilog="examples:\n"
+                               "  nhgen throw examples/throw_ball.yaml --plot throw.png\n"
+                               "  nhgen throw examples/throw_ball.yaml --trials 5000 --seed 1 --timing-noise 0.01")
+    th.add_argument("spec", metavar="SPEC")
+    th.add_argument("--out", default="throw.json", metavar="FILE", type=output_file,
+                    help="result file (default throw.json; keys in README, Throwing)")
+    th.add_argument("--plot", metavar="FILE.png", type=plot_file,
+                    help="also plot the throw, the rolling phase and the trials' crossings")
+    th.add_argument("--trials", type=trial_count, default=None, metavar="N",
+                    help="throws with timing noise, >= 0 (default: the spec's noise.trials; 0: none)")
+    th.add_argument("--seed", type=seed, default=None, help="the noise's seed, >= 0 (default: the spec's noise.seed)")
+    th.add_argument("--timing-noise", type=timing_noise, default=None, metavar="SIGMA",
+                    help="standard deviation of the opening time [s], >= 0 (default: the spec's noise.timing)")
+    th.set_defaults(func=cmd_throw)
 
     ga = sub.add_parser("gait", parents=[shared["quiet"], shared["kernels"]], help="plan a finger gait turning a grasped object (grasp: specs)",
                         formatter_class=argparse.RawDescriptionHelpFormatter,

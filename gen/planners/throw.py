@@ -303,3 +303,189 @@ def timing_trials(k, trials: int, seed: int, sigma: float, p=None, rigid_open: f
     rolling = throws(k, np.clip(c["open"] + noise, 0.0, last), p)
     rigid = None if rigid_open is None else rigid_throws(k, np.clip(rigid_open + noise, 0.0, last), p)
     return noise, rolling, rigid
+
+
+# -- the report of `nhgen throw` -------------------------------------------------------------
+
+SCHEMA = "nhgen.throw/1"
+PAPER_HIT_RATE = 0.40  # Senoo, Namiki & Ishikawa: about 40 % of the throws went into the net
+
+
+def _vector(v):
+    return [float(x) for x in v]
+
+
+def _release_json(throws_: Throws, i: int) -> dict:
+    r = throws_.rolled
+    out = {"t_open": float(r.t_open[i]), "cause": r.cause[i],
+           "t_release": None if not np.isfinite(r.t_release[i]) else float(r.t_release[i])}
+    if r.cause[i] in RELEASED:
+        v = throws_.velocity[i]
+        out.update({"y": float(r.x_release[i, 0]), "y_dot": float(r.x_release[i, 1]),
+                    "position": _vector(throws_.position[i]), "velocity": _vector(v),
+                    "speed": float(np.linalg.norm(v)), "angle_deg": float(np.degrees(np.arctan2(v[1], v[0]))),
+                    "spin": float(throws_.spin[i])})
+    f = throws_.flight
+    out["landing"] = (None if not np.isfinite(f.t[i]) else
+                      {"t_flight": float(f.t[i]), "t": float(r.t_release[i] + f.t[i]),
+                       "position": _vector(f.position[i]), "miss": float(throws_.miss[i]), "hit": bool(throws_.hit[i])})
+    return out
+
+
+def _trials_json(noise, rolling: Throws, rigid: Throws | None, seed, sigma, rigid_open) -> dict:
+    causes = {c: int(sum(1 for x in rolling.rolled.cause if x == c)) for c in CAUSES}
+    released = np.isfinite(rolling.rolled.t_release)
+    out = {"n": int(len(noise)), "seed": int(seed), "timing_noise": float(sigma),
+           "hits": int(rolling.hit.sum()), "hit_rate": float(rolling.hit.mean()),
+           "causes": causes,
+           "release_time_std": float(np.std(rolling.rolled.t_release[released])) if released.any() else None,
+           "miss_median": float(np.median(rolling.miss)),
+           "paper_hit_rate": PAPER_HIT_RATE}
+    if rigid is not None:
+        out["rigid"] = {"t_open": rigid_open, "hits": int(rigid.hit.sum()), "hit_rate": float(rigid.hit.mean()),
+                        "miss_median": float(np.median(rigid.miss))}
+    else:
+        out["rigid"] = None
+    return out
+
+
+def report(k, p=None, trials: int = 0, seed: int = 0, sigma: float = 0.0, spec: str | None = None, progress=None):
+    """``(data, lines, runs)``: the ``throw.json`` dictionary (schema :data:`SCHEMA`), the lines
+    ``nhgen throw`` prints, and the simulated Throws (``nominal``, ``rolling``, ``rigid``) for
+    the plot. The nominal throw opens at the spec's time; with ``trials`` > 0, that many more
+    with seeded timing noise ``sigma`` (and the rigid baseline with the same noise)."""
+    import time
+
+    say = progress or (lambda message: None)
+    c = k.THROW
+    started = time.perf_counter()
+    say("simulating the nominal throw")
+    nominal = throws(k, [c["open"]], p)
+    lim = limits(k, p)
+    nominal_s = time.perf_counter() - started
+    data = {"schema": SCHEMA, "spec": spec, "throw": {key: c[key] for key in ("open", "duration", "start",
+                                                                            "finger_length", "target")},
+            "nominal": _release_json(nominal, 0), "limits": lim}
+    runs = {"nominal": nominal, "rolling": None, "rigid": None}
+    r = nominal.rolled
+    lines = [f"hand opens at t = {r.t_open[0]:.4f} s; " + (
+        f"the ball leaves at t = {r.t_release[0]:.6f} s ({r.cause[0]}) after rolling "
+        f"{1e3 * (r.x_release[0, 0] - c['start']):.1f} mm" if np.isfinite(r.t_release[0]) else
+        f"the ball is not thrown ({r.cause[0]})")]
+    if r.cause[0] in RELEASED:
+        v, pos = nominal.velocity[0], nominal.position[0]
+        lines.append(f"release: position ({pos[0]:.4f}, {pos[1]:.4f}) m, velocity ({v[0]:.4f}, {v[1]:.4f}) m/s "
+                     f"= {np.hypot(v[0], v[1]):.4f} m/s at {np.degrees(np.arctan2(v[1], v[0])):.2f}° above "
+                     f"horizontal, spin {nominal.spin[0]:.2f} rad/s")
+        target = c["target"]
+        if np.isfinite(nominal.flight.t[0]):
+            hit = "hit" if nominal.hit[0] else "miss"
+            lines.append(f"landing: crosses x = {target['distance']:g} m at t = "
+                         f"{r.t_release[0] + nominal.flight.t[0]:.4f} s, height {nominal.flight.position[0, 1]:.4f} m: "
+                         f"{1e3 * nominal.miss[0]:.1f} mm from the net's centre (radius {1e3 * target['radius']:.0f} mm): {hit}")
+        else:
+            lines.append(f"landing: the ball does not reach the plane x = {target['distance']:g} m")
+    lines.append(f"limits: end-effector speed up to {lim['max_speed']:.3f} m/s (limit {lim['speed_limit']:g}), "
+                 f"acceleration up to {lim['max_acceleration']:.2f} m/s² (limit {lim['acceleration_limit']:g}): "
+                 + ("within" if lim["within"] else "EXCEEDED"))
+    trials_s = None
+    if trials > 0:
+        say(f"simulating {trials} throws with timing noise σ = {1e3 * sigma:g} ms (seed {seed})")
+        started = time.perf_counter()
+        rigid_open = rigid_nominal(k, float(r.t_release[0]) if np.isfinite(r.t_release[0]) else c["open"], p)
+        noise, rolling, rigid = timing_trials(k, trials, seed, sigma, p, rigid_open)
+        trials_s = time.perf_counter() - started
+        runs.update(rolling=rolling, rigid=rigid)
+        data["trials"] = _trials_json(noise, rolling, rigid, seed, sigma, rigid_open)
+        t = data["trials"]
+        lines.append(f"trials: {trials} throws, opening time noise σ = {1e3 * sigma:g} ms (seed {seed}): "
+                     f"{t['hits']} in the net ({100 * t['hit_rate']:.1f} %; the paper: about "
+                     f"{100 * PAPER_HIT_RATE:.0f} %)")
+        lines.append("        released by " + ", ".join(f"{name}: {n}" for name, n in t["causes"].items() if n))
+        if rigid is not None:
+            lines.append(f"rigid baseline (no rolling, the hand lets go at t = {rigid_open:.4f} s ± the same noise): "
+                         f"{t['rigid']['hits']} in the net ({100 * t['rigid']['hit_rate']:.1f} %)")
+        else:
+            lines.append("rigid baseline: no opening time sends a rigidly held ball through the net's centre")
+    else:
+        data["trials"] = None
+    data["timings"] = {"nominal_s": nominal_s, "trials_s": trials_s}
+    return data, lines, runs
+
+
+def plot_throw(k, runs, path, title: str, p=None) -> None:
+    """The throw in the arm's plane (the hand's path, the ball rolling and flying, the net), the
+    rolling phase (y and N over time) and, with trials, where the balls cross the net's plane."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    c = k.THROW
+    nominal = runs["nominal"]
+    r = nominal.rolled
+    target = c["target"]
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
+    ax = axes[0]
+    t = np.linspace(0, c["duration"], 400)
+    pose = k.hand_pose(t[:, None], p)
+    ax.plot(pose[:, 0], pose[:, 1], color="0.5", lw=1, label="hand (end effector)")
+    for s in np.linspace(0, c["duration"], 7):
+        x, y, phi = k.hand_pose([s], p)[:3]
+        ax.plot([x, x + c["finger_length"] * np.cos(phi)], [y, y + c["finger_length"] * np.sin(phi)], color="0.3", lw=2)
+    if np.isfinite(r.t_release[0]):
+        roll_t = np.linspace(r.t_open[0], r.t_release[0], 60)
+        xs = r.sol((roll_t - r.t_open[0])).T
+        ball = k.ball_world(roll_t[:, None], xs, p)
+        ax.plot(ball[:, 0], ball[:, 1], color="C0", lw=2, label="ball rolling")
+    if np.isfinite(nominal.flight.t[0]):
+        tf = np.linspace(0, nominal.flight.t[0], 100)[:, None]
+        g = _gravity(k, p)
+        path_xy = nominal.position[0] + nominal.velocity[0] * tf + 0.5 * g * tf ** 2
+        ax.plot(path_xy[:, 0], path_xy[:, 1], color="C1", lw=1.5, label="ball in flight")
+    ax.plot([target["distance"]] * 2, [target["height"] - target["radius"], target["height"] + target["radius"]],
+            color="C3", lw=4, label="net")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m] (up)")
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title(title, fontsize=9)
+
+    ax = axes[1]
+    end = r.t_release[0] if np.isfinite(r.t_release[0]) else c["duration"]
+    ts = np.linspace(r.t_open[0], end, 200)
+    xs = r.sol(ts - r.t_open[0]).T if r.sol is not None else np.tile([c["start"], 0.0], (len(ts), 1))
+    normal = k.contact_forces(ts[:, None], xs, p)[:, 2]
+    held = np.linspace(max(0.0, r.t_open[0] - 0.05), r.t_open[0], 50)
+    held_n = k.contact_forces(held[:, None], np.array([c["start"], 0.0]), p)[:, 2]
+    ax.plot(np.r_[held, ts], np.r_[held_n, normal], color="C3", label="normal force N [N]")
+    ax.axhline(0, color="0.6", lw=0.8)
+    ax.axvline(r.t_open[0], color="0.6", ls=":", lw=1)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("N [N]")
+    ax2 = ax.twinx()
+    ax2.plot(np.r_[held, ts], 1e3 * np.r_[np.full(len(held), c["start"]), xs[:, 0]], color="C0", label="y [mm]")
+    ax2.set_ylabel("y along the fingers [mm]")
+    ax.set_title("held, then rolling until N = 0", fontsize=9)
+    lines = ax.get_legend_handles_labels()[0] + ax2.get_legend_handles_labels()[0]
+    ax.legend(lines, [h.get_label() for h in lines], fontsize=8, loc="upper left")
+
+    ax = axes[2]
+    if runs["rolling"] is not None:
+        for name, run, color in (("rolling", runs["rolling"], "C0"), ("rigid", runs["rigid"], "C1")):
+            if run is None:
+                continue
+            heights = run.flight.position[:, 1]
+            heights = heights[np.isfinite(heights)]
+            ax.hist(heights - target["height"], bins=60, range=(-0.6, 0.6), alpha=0.6, color=color,
+                    label=f"{name}: {100 * run.hit.mean():.1f} % in the net")
+        ax.axvspan(-target["radius"], target["radius"], color="C3", alpha=0.15, label="net")
+        ax.set_xlabel("height at the net's plane − net centre [m]")
+        ax.set_ylabel("throws")
+        ax.legend(fontsize=8)
+        ax.set_title("timing noise trials", fontsize=9)
+    else:
+        ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
