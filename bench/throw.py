@@ -15,8 +15,9 @@ reaches zero (or the fingertips, or the palm), then flies to the net's plane.
   the flight to the net's plane the same way (an event at x = distance).
 
 Before anything is compared the release times of (a) and (b) must agree to 1e-8 s and the
-hits must be the same on the baseline's throws. Times are best of 3 (the baseline: one run on
-M throws, M ≤ N); throws per second = throws / time. Prints the load (``uptime``) first.
+hits must be the same on the baseline's throws. After one warm-up call each, times are best of
+3 ((a') one run), (a') and (b) on the first M throws (M ≤ N); throws per second = throws / time.
+Prints the load (``uptime``) before and after.
 """
 
 from __future__ import annotations
@@ -154,7 +155,9 @@ def main(argv=None):
     f = lambdified(module)
     setup = time.perf_counter() - start
     m = min(args.baseline_trials, args.trials)
-    base_time, base = best_of(lambda: [baseline_throw(f, p, c, t) for t in t_open[:m]], 1)
+    baseline_throw(f, p, c, t_open[0])  # warm-up: first calls of the lambdified functions, scipy imports
+    T.throws(k, t_open[:2])
+    base_time, base = best_of(lambda: [baseline_throw(f, p, c, t) for t in t_open[:m]])
     ours_time, ours = best_of(lambda: T.throws(k, t_open))
     single_time, _ = best_of(lambda: [T.throws(k, [t]) for t in t_open[:m]], 1)
 

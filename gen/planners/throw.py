@@ -14,8 +14,9 @@ A throw has three phases (README, "Throwing"):
 Many throws (one per opening time) are integrated together: each trial's ODE runs in its own
 time ``τ = t − t_open,i`` from the same start, so the batch is one smooth system for DOP853
 (``scipy.integrate.solve_ivp``); each trial's first event is then found on the dense output —
-a sign change on the integrator's steps (each cut in :data:`SUBSTEPS`), refined by Brent's
-method on the interpolant to :data:`EVENT_XTOL` seconds.
+a sign change on the integrator's steps (each cut in :data:`SUBSTEPS`), refined on the
+interpolant, all trials at once, by regula falsi (Illinois) with interleaved bisection until the
+bracket is :data:`EVENT_XTOL` seconds wide.
 """
 
 from __future__ import annotations
@@ -25,7 +26,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 SUBSTEPS = 8           # sign checks per integrator step on the dense output
-EVENT_XTOL = 1e-13     # Brent's absolute tolerance on an event time [s]
+EVENT_XTOL = 1e-13     # the refined bracket's width on an event time [s]
+MAX_REFINE, BISECT_EVERY = 200, 4
+CHUNK = 256            # trials integrated together (one DOP853 system)
 RTOL, ATOL = 1e-11, 1e-13
 CAUSES = ("normal force", "fingertip", "palm", "at opening", "end of motion")
 RELEASED = ("normal force", "fingertip", "at opening")  # the causes that throw the ball
@@ -60,7 +63,8 @@ def fixed_hand_model(k, hand, p=None) -> RollingModel:
 @dataclass(frozen=True)
 class Rolled:
     """Per trial (n,): ``t_release`` [s] (nan for ``end of motion``), ``cause`` (:data:`CAUSES`),
-    ``x_release`` (n, 2) the ball's (y, ẏ) then; ``sol``: the batched dense output in τ."""
+    ``x_release`` (n, 2) the ball's (y, ẏ) then; ``sol``: the batched dense output in τ, states
+    (y_0, ẏ_0, y_1, …) (a tuple of them, one per :data:`CHUNK` trials, for more trials)."""
 
     t_open: np.ndarray
     t_release: np.ndarray
@@ -69,20 +73,40 @@ class Rolled:
     sol: object = field(repr=False, default=None)
 
 
-def _first_crossings(tau, values, directions):
+def _first_crossings(values, direction):
     """Index j of the first grid interval [τ_j, τ_j+1] where each trial's event function changes
-    sign in its direction (−1: from > 0 to ≤ 0; +1: from < 0 to ≥ 0); -1 where none.
+    sign in ``direction`` (−1: from > 0 to ≤ 0; +1: from < 0 to ≥ 0); -1 where none.
     ``values`` (n, T); returns (n,)."""
     a, b = values[:, :-1], values[:, 1:]
-    cross = (a > 0) & (b <= 0) if directions < 0 else (a < 0) & (b >= 0)
-    has = cross.any(axis=1)
-    return np.where(has, cross.argmax(axis=1), -1)
+    cross = (a > 0) & (b <= 0) if direction < 0 else (a < 0) & (b >= 0)
+    return np.where(cross.any(axis=1), cross.argmax(axis=1), -1)
 
 
-def _brent(f, lo, hi):
-    from scipy.optimize import brentq
-
-    return brentq(f, lo, hi, xtol=EVENT_XTOL, rtol=4 * np.finfo(float).eps, maxiter=200)
+def _refine(g, lo, hi, g_lo, g_hi):
+    """Roots of ``g`` in the brackets [lo, hi] (one per trial, ``g`` vectorised over trials:
+    ``g(idx, τ)`` for trial indices ``idx``), to :data:`EVENT_XTOL`: the Illinois variant of
+    regula falsi with a bisection every :data:`BISECT_EVERY` steps, so that the bracket at least
+    halves that often (a vectorised stand-in for Brent's method)."""
+    a, b, fa, fb = (np.array(v, float) for v in (lo, hi, g_lo, g_hi))
+    kept = np.zeros(len(a), int)  # +1: a kept last step, -1: b kept last step
+    for step in range(MAX_REFINE):
+        open_ = np.flatnonzero((b - a > EVENT_XTOL) & (fb != 0) & (fa != 0))
+        if not len(open_):
+            break
+        A, B, FA, FB = a[open_], b[open_], fa[open_], fb[open_]
+        secant = (A * FB - B * FA) / np.where(FB != FA, FB - FA, 1.0)
+        bisect = (step % BISECT_EVERY == BISECT_EVERY - 1) | (FB == FA) | ~np.isfinite(secant)
+        c = np.clip(np.where(bisect, 0.5 * (A + B), secant), A, B)
+        fc = g(open_, c)
+        left = np.sign(fc) == np.sign(FA)          # the root is in [c, B]
+        a[open_] = np.where(left, c, A)
+        fa[open_] = np.where(left, fc, np.where(kept[open_] == 1, 0.5 * FA, FA))
+        b[open_] = np.where(left, B, c)
+        fb[open_] = np.where(left, np.where(kept[open_] == -1, 0.5 * FB, FB), fc)
+        kept[open_] = np.where(left, -1, 1)
+        exact = fc == 0
+        a[open_[exact]] = b[open_[exact]] = c[exact]
+    return np.where(fa == 0, a, np.where(fb == 0, b, 0.5 * (a + b)))
 
 
 def _grid(sol, end):
@@ -100,15 +124,35 @@ def _integrate(fun, y0, end):
     return result.sol
 
 
+def _states(sol, size, idx, tau):
+    """Trial ``idx[i]``'s state at its own τ[i] from a batched dense output of ``size`` states
+    per trial: (len(idx), size)."""
+    values = sol(np.asarray(tau, float))                      # (n·size, len(idx))
+    n = values.shape[0] // size
+    return values.reshape(n, size, len(idx))[idx, :, np.arange(len(idx))]
+
+
+def _chunks(n):
+    return [np.arange(i, min(i + CHUNK, n)) for i in range(0, n, CHUNK)]
+
+
 def roll(model: RollingModel, t_open, start: float, t_end: float, finger_length: float, v0: float = 0.0) -> Rolled:
     """The rolling phase of one throw per entry of ``t_open`` (n,), from ``(y, ẏ) = (start, v0)``
-    at t_open until its first event (module docstring), at the latest ``t_end``."""
+    at t_open until its first event (module docstring), at the latest ``t_end``. Trials are
+    integrated :data:`CHUNK` at a time."""
     t_open = np.atleast_1d(np.asarray(t_open, float))
+    if not float(t_end - t_open.max()) > 0:
+        raise ValueError(f"the hand opens at or after the end of the motion ({t_open.max():g} >= {t_end:g})")
+    parts = [_roll_chunk(model, t_open[idx], start, t_end, finger_length, v0) for idx in _chunks(len(t_open))]
+    sols = tuple(part[3] for part in parts)
+    return Rolled(t_open, np.concatenate([part[0] for part in parts]), sum((part[1] for part in parts), ()),
+                  np.concatenate([part[2] for part in parts]), sols[0] if len(sols) == 1 else sols)
+
+
+def _roll_chunk(model, t_open, start, t_end, finger_length, v0):
     n = len(t_open)
     x0 = np.array([start, v0], float)
     horizon = float(t_end - t_open.min())
-    if not horizon > 0:
-        raise ValueError(f"the hand opens at or after the end of the motion ({t_open.min():g} >= {t_end:g})")
 
     def fun(tau, z):
         return model.rhs((t_open + tau)[:, None], z.reshape(n, 2)).reshape(-1)
@@ -116,40 +160,39 @@ def roll(model: RollingModel, t_open, start: float, t_end: float, finger_length:
     sol = _integrate(fun, np.tile(x0, n), horizon)
     tau = _grid(sol, horizon)
     X = sol(tau).reshape(n, 2, len(tau)).transpose(0, 2, 1)          # (n, T, 2)
-    times = t_open[:, None] + tau[None, :]
-    inside = tau[None, :] <= (t_end - t_open)[:, None]                # each trial's own motion window
-    normal = model.normal(times[..., None], X)
-    big = np.inf
-    events = ((normal, -1, 0), (X[..., 0] - finger_length, +1, 1), (X[..., 0], -1, 2))
-    best_tau = np.full(n, big)
-    best_cause = np.full(n, 4)
-    n0 = np.asarray(model.normal(t_open[:, None], np.broadcast_to(x0, (n, 2))))
-    for i in range(n):
-        if n0[i] <= 0:
-            best_tau[i], best_cause[i] = 0.0, 3
+    window = tau[None, :] <= (t_end - t_open)[:, None]               # each trial's own motion
+    normal = np.where(window, model.normal((t_open[:, None] + tau[None, :])[..., None], X), np.nan)
+    y = np.where(window, X[..., 0], np.nan)
+
+    def normal_at(idx, s):
+        return model.normal((t_open[idx] + s)[:, None], _states(sol, 2, idx, s))
+
+    def offset(level):
+        return lambda idx, s: _states(sol, 2, idx, s)[:, 0] - level
+
+    best = np.full(n, np.inf)
+    cause = np.full(n, CAUSES.index("end of motion"))
+    for values, direction, name, g in ((normal, -1, "normal force", normal_at),
+                                       (y - finger_length, +1, "fingertip", offset(finger_length)),
+                                       (y, -1, "palm", offset(0.0))):
+        j = _first_crossings(np.nan_to_num(values, nan=-direction * np.inf), direction)
+        idx = np.flatnonzero(j >= 0)
+        if not len(idx):
             continue
-        valid = inside[i]
-        last = int(valid.sum())  # grid points inside the window
-        for values, direction, cause in events:
-            j = int(_first_crossings(tau[None, :last], values[i:i + 1, :last], direction)[0])
-            if j < 0 or tau[j] >= best_tau[i]:
-                continue
-
-            def f(s, i=i, values=values, cause=cause):
-                x = sol(s).reshape(n, 2)[i]
-                if cause == 0:
-                    return float(model.normal(np.array([t_open[i] + s]), x))
-                return float(x[0] - (finger_length if cause == 1 else 0.0))
-
-            root = _brent(f, tau[j], tau[j + 1])
-            if root < best_tau[i]:
-                best_tau[i], best_cause[i] = root, cause
-    t_release = np.where(np.isfinite(best_tau), t_open + best_tau, np.nan)
+        lo, hi = tau[j[idx]], tau[j[idx] + 1]
+        root = _refine(lambda k, s, g=g, idx=idx: g(idx[k], s), lo, hi, values[idx, j[idx]], values[idx, j[idx] + 1])
+        better = root < best[idx]
+        best[idx[better]] = root[better]
+        cause[idx[better]] = CAUSES.index(name)
+    at_once = normal[:, 0] <= 0
+    best[at_once], cause[at_once] = 0.0, CAUSES.index("at opening")
+    found = np.isfinite(best)
+    t_release = np.where(found, t_open + np.where(found, best, 0.0), np.nan)
     x_rel = np.full((n, 2), np.nan)
-    for i in range(n):
-        if np.isfinite(best_tau[i]):
-            x_rel[i] = sol(best_tau[i]).reshape(n, 2)[i]
-    return Rolled(t_open, t_release, tuple(CAUSES[c] for c in best_cause), x_rel, sol)
+    idx = np.flatnonzero(found)
+    if len(idx):
+        x_rel[idx] = _states(sol, 2, idx, best[idx])
+    return t_release, tuple(CAUSES[c] for c in cause), x_rel, sol
 
 
 @dataclass(frozen=True)
@@ -165,7 +208,7 @@ class Flight:
 def fly(position, velocity, gravity, plane_x: float) -> Flight:
     """Free flight of each ball from ``position``, ``velocity`` (n, 3) under ``gravity`` (3,)
     until it crosses the plane ``x = plane_x`` moving in +x (integrated with DOP853, the
-    crossing found on the dense output like the release)."""
+    crossing found on the dense output like the release, :data:`CHUNK` trials at a time)."""
     position, velocity = np.atleast_2d(position).astype(float), np.atleast_2d(velocity).astype(float)
     gravity = np.asarray(gravity, float)
     n = len(position)
@@ -173,16 +216,22 @@ def fly(position, velocity, gravity, plane_x: float) -> Flight:
     out_p = np.full((n, 3), np.nan)
     out_v = np.full((n, 3), np.nan)
     gap = plane_x - position[:, 0]
-    going = (velocity[:, 0] > 0) & (gap >= 0) & np.isfinite(gap)
-    if not going.any():
-        return Flight(out_t, out_p, out_v)
+    going = np.flatnonzero((velocity[:, 0] > 0) & (gap >= 0) & np.isfinite(gap))
+    for part in _chunks(len(going)):
+        idx = going[part]
+        t, state = _fly_chunk(position[idx], velocity[idx], gravity, plane_x)
+        out_t[idx], out_p[idx], out_v[idx] = t, state[:, :3], state[:, 3:]
+    return Flight(out_t, out_p, out_v)
+
+
+def _fly_chunk(position, velocity, gravity, plane_x):
+    m = len(position)
+    gap = plane_x - position[:, 0]
     # A horizon long enough for every trial: the x motion is unforced unless gravity has an x part.
-    vx, gx = velocity[going, 0], gravity[0]
-    reach = gap[going] / vx if gx == 0 else (np.sqrt(vx ** 2 + 2 * gx * gap[going]) - vx) / gx
-    horizon = float(np.nanmax(np.where(np.isfinite(reach), reach, 0.0))) * 1.25 + 1e-3
-    idx = np.flatnonzero(going)
-    m = len(idx)
-    z0 = np.concatenate([position[idx], velocity[idx]], axis=1).reshape(-1)
+    vx, gx = velocity[:, 0], gravity[0]
+    reach = gap / vx if gx == 0 else (np.sqrt(np.maximum(vx ** 2 + 2 * gx * gap, 0.0)) - vx) / gx
+    horizon = float(np.max(np.where(np.isfinite(reach) & (reach > 0), reach, 0.0))) * 1.25 + 1e-3
+    z0 = np.concatenate([position, velocity], axis=1).reshape(-1)
 
     def fun(tau, z):
         z = z.reshape(m, 6)
@@ -190,16 +239,16 @@ def fly(position, velocity, gravity, plane_x: float) -> Flight:
 
     sol = _integrate(fun, z0, horizon)
     tau = _grid(sol, horizon)
-    Z = sol(tau).reshape(m, 6, len(tau))
-    first = _first_crossings(tau, Z[:, 0, :] - plane_x, +1)
-    for k, i in enumerate(idx):
-        j = first[k]
-        if j < 0:
-            continue
-        root = _brent(lambda s: float(sol(s).reshape(m, 6)[k, 0] - plane_x), tau[j], tau[j + 1])
-        state = sol(root).reshape(m, 6)[k]
-        out_t[i], out_p[i], out_v[i] = root, state[:3], state[3:]
-    return Flight(out_t, out_p, out_v)
+    xs = sol(tau).reshape(m, 6, len(tau))[:, 0, :] - plane_x
+    j = _first_crossings(xs, +1)
+    t = np.full(m, np.nan)
+    state = np.full((m, 6), np.nan)
+    idx = np.flatnonzero(j >= 0)
+    if len(idx):
+        root = _refine(lambda k, s: _states(sol, 6, idx[k], s)[:, 0] - plane_x, tau[j[idx]], tau[j[idx] + 1],
+                       xs[idx, j[idx]], xs[idx, j[idx] + 1])
+        t[idx], state[idx] = root, _states(sol, 6, idx, root)
+    return t, state
 
 
 @dataclass(frozen=True)
