@@ -537,7 +537,11 @@ def cmd_throw(args) -> int:
     trials = noise["trials"] if args.trials is None else args.trials
     seed_ = noise["seed"] if args.seed is None else args.seed
     sigma = noise["timing"] if args.timing_noise is None else args.timing_noise
-    data, lines, runs = throwing.report(k, None, trials, seed_, sigma, spec.name, _progress(args.quiet))
+    try:
+        data, lines, runs = throwing.report(k, None, trials, seed_, sigma, spec.name, _progress(args.quiet))
+    except (RuntimeError, ValueError, FloatingPointError) as err:  # e.g. a joint motion that is not finite
+        print(f"nhgen: {spec.name}: the simulation failed: {err}", file=sys.stderr)
+        return EXIT_FAILED
     out = _write_json(args.out, data)
     for line in lines:
         print(line)

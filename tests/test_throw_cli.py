@@ -128,3 +128,14 @@ def test_a_ball_that_is_never_released_fails(tmp_path):
     assert result.returncode == 1
     assert "the ball is not thrown" in result.stderr
     shutil.rmtree(tmp_path / "gen")
+
+
+def test_a_motion_outside_its_domain_is_reported(tmp_path):
+    """q1(t) = th0 + sqrt(0.3 - t) is not real once the hand opens at 0.33 s: exit 1 with a
+    message, not NaN results or a hung integrator."""
+    spec = variant(tmp_path, '"th0 + dth*(t/T_s - sin(2*pi*t/T_s)/(2*pi))"', '"th0 + sqrt(0.3 - t)"')
+    spec.write_text(spec.read_text().replace("name: throw_ball", "name: throw_nan"))
+    result = run_cli("throw", spec, "--trials", "0", "--out", tmp_path / "t.json", "-o", tmp_path / "gen", "-q")
+    assert result.returncode == 1, result.stderr
+    assert "the simulation failed: the equations of motion are not finite" in result.stderr
+    assert "Traceback" not in result.stderr

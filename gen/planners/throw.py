@@ -29,6 +29,7 @@ SUBSTEPS = 8           # sign checks per integrator step on the dense output
 EVENT_XTOL = 1e-13     # the refined bracket's width on an event time [s]
 MAX_REFINE, BISECT_EVERY = 200, 4
 CHUNK = 256            # trials integrated together (one DOP853 system)
+MAX_EVALUATIONS = 50_000  # per integration; a throw takes ~1200
 RTOL, ATOL = 1e-11, 1e-13
 CAUSES = ("normal force", "fingertip", "palm", "at opening", "end of motion")
 RELEASED = ("normal force", "fingertip", "at opening")  # the causes that throw the ball
@@ -116,9 +117,25 @@ def _grid(sol, end):
 
 
 def _integrate(fun, y0, end):
+    """DOP853 on [0, end] with dense output. A non-finite derivative, or more than
+    :data:`MAX_EVALUATIONS` evaluations (steps shrinking towards a singularity of the motion),
+    raises FloatingPointError: scipy's step control would loop on NaN errors or crawl."""
     from scipy.integrate import solve_ivp
 
-    result = solve_ivp(fun, (0.0, end), y0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True)
+    count = [0]
+
+    def checked(tau, z):
+        count[0] += 1
+        if count[0] > MAX_EVALUATIONS:
+            raise FloatingPointError(f"the integration needs more than {MAX_EVALUATIONS} evaluations by "
+                                     f"{tau:.6g} s into the phase (is the motion singular there?)")
+        out = fun(tau, z)
+        if not np.all(np.isfinite(out)):
+            raise FloatingPointError(f"the equations of motion are not finite {tau:.6g} s into the phase "
+                                     "(a joint motion or parameter outside its domain?)")
+        return out
+
+    result = solve_ivp(checked, (0.0, end), y0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True)
     if result.status != 0:
         raise RuntimeError(f"the integration failed: {result.message}")
     return result.sol
