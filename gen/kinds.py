@@ -49,6 +49,8 @@ PROBLEM_KINDS = {kind.kind: kind for kind in (
                 ("analyze", "gait"), "fingers holding one object, breaking and making contact (grasp:)"),
     ProblemKind("contact_dynamics", ("contact_dynamics",), "gen.spec.contactdyn:read_contact_dynamics_spec",
                 "gen.contactdyn:build_module", ("simulate",), "a planar arm, a free body and frictional contacts, time-stepped (contact_dynamics:)"),
+    ProblemKind("throw", ("throw",), "gen.spec.throw:read_throw_spec", "gen.throw:build_module", ("throw",),
+                "a planar arm throwing a ball that rolls between two fingers until it leaves (throw:)"),
     ProblemKind("rolling", (), "gen.spec.rolling:read_rolling_spec", "gen.pipeline:rolling_module",
                 ANALYSIS, "an object and fingers rolling on each other (object:, fingers:)"),
 )}
