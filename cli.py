@@ -191,13 +191,31 @@ def cmd_generate(args) -> int:
         print(f"removed {folder} (no given spec produces it)")
     if results and not args.quiet:
         first = out_root / results[0].name
-        usage = ("    G = k.vector_fields(x)   # x: (..., len(k.STATE)) → (..., n, m)"
-                 if any(kern.name == "vector_fields" for kern in results[0].module.kernels) else
-                 "    psi = k.psi(lam, sigma)  # regrasp constraints; plan with `nhgen regrasp SPEC`")
         print("\nuse the kernels from Python:\n"
               "    from gen.runtime import load_kernels\n"
-              f"    k = load_kernels({str(first)!r})\n" + usage)
+              f"    k = load_kernels({str(first)!r})\n" + _kernel_usage(results[0].module))
     return EXIT_OK
+
+
+def _kernel_usage(module) -> str:
+    """One example call of ``module``'s main kernel, and the command that uses the kernels."""
+    from gen.ir import PARAMETER
+    from gen.kinds import PROBLEM_KINDS
+
+    names = [kern.name for kern in module.kernels]
+    if "vector_fields" in names:
+        line = "    G = k.vector_fields(x)   # x: (..., len(k.STATE)) → (..., n, m)"
+    elif "psi" in names:
+        line = "    psi = k.psi(lam, sigma)  # regrasp constraints"
+    else:
+        kern = module.kernels[0]
+        args = ", ".join(arg.name for arg in kern.args if arg.role != PARAMETER)
+        line = f"    out = k.{kern.name}({args})  # {kern.shape} per point"
+    kind = PROBLEM_KINDS.get(module.kind)
+    commands = [c for c in (kind.commands if kind else ()) if c not in ("analyze", "describe")]
+    if commands:
+        line += f"; then `nhgen {commands[0]} SPEC`"
+    return line
 
 
 def _same_names(specs) -> bool:

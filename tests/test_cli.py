@@ -406,3 +406,21 @@ def test_unknown_backend_exits_2(previous):
     assert result.returncode == 2
     assert "unknown backend 'fortran'" in result.stderr
     assert snapshot(previous.out) == previous.files
+
+
+def test_generate_hint_names_a_kernel_of_the_kind_and_its_command(tmp_path):
+    """A kind without vector_fields or psi (throw:) gets a call of a kernel it has, which
+    works as printed, and the command that uses its kernels."""
+    result = run_cli("generate", ROOT / "examples" / "throw_ball.yaml", "-o", tmp_path)
+    assert result.returncode == 0, result.stderr
+    line = next(line for line in result.stdout.splitlines() if "out = k." in line)
+    assert "nhgen throw SPEC" in line, line
+    call = line.split("#")[0].strip()
+    assert call == "out = k.ball_in_hand(x, hand)", call
+    snippet = ("import numpy as np\nfrom gen.runtime import load_kernels\n"
+               f"k = load_kernels({str(tmp_path / 'throw_ball')!r})\n"
+               "x, hand = np.zeros(2), np.zeros(12)\n" + call + "\nprint(np.shape(out))\n")
+    check = subprocess.run([sys.executable, "-c", snippet], capture_output=True, text=True,
+                           env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=120)
+    assert check.returncode == 0, check.stderr
+    assert check.stdout.strip() == "(4,)"
