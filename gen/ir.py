@@ -136,6 +136,10 @@ class Kernel:
     ``domain_margins`` first (its state argument must then be that kernel's).
     ``select = (kernel name, columns)``: this kernel is those last-axis columns of an
     earlier kernel with the same arguments (build it with :func:`select_columns`).
+    ``inner``: names of the arguments that vary fastest in the batches the kernel is made
+    for (λ along a motion, for one sample σ at a time); what depends only on the other
+    arguments (and the parameters) can then be evaluated once per group of points (the C
+    backend's nested entry). ``None``: :attr:`inner_arguments` infers them, ``()``: none.
     """
 
     name: str
@@ -147,6 +151,7 @@ class Kernel:
     definitions: tuple[tuple[sympy.Symbol, sympy.Expr], ...] = ()
     select: tuple | None = None
     checks_domain: bool = False
+    inner: tuple[str, ...] | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "args", tuple(self.args))
@@ -173,8 +178,21 @@ class Kernel:
         if self.select is not None:
             source, columns = self.select
             object.__setattr__(self, "select", (str(source), tuple(int(c) for c in columns)))
+        if self.inner is not None:
+            self._check_inner(where)
         check_names(self)
         self._check_symbols()
+
+    def _check_inner(self, where):
+        inner = tuple(str(n) for n in self.inner)
+        object.__setattr__(self, "inner", inner)
+        arrays = [a.name for a in self.args if a.role != PARAMETER]
+        unknown = [n for n in inner if n not in arrays]
+        if unknown or len(set(inner)) != len(inner):
+            raise IRError(f"{where}: inner arguments {inner} must be distinct names of its arguments "
+                          f"other than the parameters ({', '.join(arrays)})")
+        if inner and len(inner) == len(self.args):
+            raise IRError(f"{where}: inner arguments {inner} leave no argument to group the points by")
 
     def _check_symbols(self):
         """Every free symbol of a definition or output is an argument entry or earlier definition."""
@@ -207,6 +225,22 @@ class Kernel:
     def state(self) -> Argument | None:
         return next((a for a in self.args if a.role == STATE), None)
 
+    @property
+    def inner_arguments(self) -> tuple[Argument, ...]:
+        """The arguments that vary fastest (see ``inner``), in argument order. Not declared
+        (``inner`` None): a kernel of exactly two auxiliary arguments besides the parameters,
+        one a scalar and the other a vector (``psi(lam, sigma, p)``), is swept along the
+        scalar; any other kernel (states, inputs) has none."""
+        if self.inner is not None:
+            return tuple(a for a in self.args if a.name in self.inner)
+        arrays = [a for a in self.args if a.role != PARAMETER]
+        if len(arrays) == 2 and all(a.role == AUXILIARY for a in arrays):
+            scalar = [a for a in arrays if len(a.symbols) == 1]
+            vector = [a for a in arrays if len(a.symbols) > 1]
+            if len(scalar) == 1 and len(vector) == 1:
+                return tuple(scalar)
+        return ()
+
 
 def select_columns(source: Kernel, name: str, columns, output_name: str, doc: str) -> Kernel:
     """The kernel of ``columns`` (last axis) of matrix kernel ``source``; emitters call
@@ -218,7 +252,7 @@ def select_columns(source: Kernel, name: str, columns, output_name: str, doc: st
     rows = source.shape[0]
     output = source.output.reshape(*source.shape).extract(list(range(rows)), list(columns))
     return Kernel(name, source.args, output, (rows, len(columns)), output_name, doc, source.definitions,
-                  select=(source.name, columns), checks_domain=source.checks_domain)
+                  select=(source.name, columns), checks_domain=source.checks_domain, inner=source.inner)
 
 
 def check_names(kernel: Kernel) -> None:

@@ -9,6 +9,7 @@ library built once (into a temporary $XDG_CACHE_HOME, never the user's cache).""
 from __future__ import annotations
 
 import ctypes
+import functools
 import hashlib
 import math
 import os
@@ -249,3 +250,151 @@ def test_loading_the_c_kernels_imports_no_generator(built, cache):
     result = subprocess.run([sys.executable, "-c", IMPORT_CHECK, str(folder)], capture_output=True, text=True,
                             env=subprocess_env(XDG_CACHE_HOME=str(cache)), timeout=120)
     assert result.returncode == 0, result.stderr
+
+
+# -- the nested (per group) entries: regrasp's kernels swept along λ ------------------------
+
+@pytest.fixture(scope="module")
+def regrasp(tmp_path_factory, cache):
+    """(GeneratedModule, numpy module, c module, box (lower, upper)) of planar3r_regrasp."""
+    import yaml
+
+    spec = EXAMPLES / "planar3r_regrasp.yaml"
+    generated = generate(spec, ("numpy", "c"))
+    folder = tmp_path_factory.mktemp("regrasp") / "planar3r_regrasp"
+    write_tree_atomic(folder, generated.files)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        c = load_kernels(folder, "c")
+    nk = load_kernels(folder, "numpy")
+    box = yaml.safe_load(spec.read_text(encoding="utf-8"))["regrasp"]["box"]
+    lower, upper = (np.array([float(box[name][i]) for name in nk.SIGMA]) for i in (0, 1))
+    return generated, nk, c, (lower, upper)
+
+
+def _swept(generated):
+    return [k for k in generated.module.kernels if k.inner_arguments and k.select is None]
+
+
+def _sigma(rng, box, shape):
+    lower, upper = box
+    return rng.uniform(lower, upper, shape + (lower.size,))
+
+
+_EXACT = {}
+
+
+def _exact(kernel):
+    """The kernel's entries in 40-digit mpmath, from its own definitions and outputs (no CSE,
+    no printer): a function of one point's argument values (parameters included)."""
+    if kernel.name not in _EXACT:
+        import mpmath
+        import sympy
+
+        known = [s for a in kernel.args for s in a.symbols]
+        steps = []
+        for symbol, expr in kernel.definitions:
+            steps.append(sympy.lambdify(list(known), expr, "mpmath"))
+            known.append(symbol)
+        outputs = sympy.lambdify(known, list(kernel.output), "mpmath")
+
+        def evaluate(values):
+            with mpmath.workdps(40):
+                vals = [mpmath.mpf(float(v)) for v in values]
+                for step in steps:
+                    vals.append(step(*vals))
+                return np.array([float(v) for v in outputs(*vals)])
+        _EXACT[kernel.name] = evaluate
+    return _EXACT[kernel.name]
+
+
+def _close_to_numpy(nk, kernel, fc, args, what, rng):
+    """C ≈ numpy to RTOL, plus the numpy kernel's own change under libmvec's 4-ulp moves of
+    its sin/cos/atan2 values (psi's catch constraint has 2 − 2 cos θ over tol_catch² = 1e-6,
+    which amplifies them ~1e6-fold). Where the two still differ by more (random signs need
+    not find the worst alignment; C prints powers of λ as products where numpy calls pow),
+    the exact value of the kernel's formula at that point (40-digit mpmath) decides: C's
+    error may be at most 4 times numpy's (libmvec's 4 ulp against libm's 1), counting
+    numpy's as at least RTOL."""
+    fn = getattr(nk, kernel.name)
+    expected = fn(*args)
+    noise = np.nan_to_num(_function_value_sensitivity(nk, fn, args, {}, expected, rng))
+    got = fc(*args)
+    assert got.shape == expected.shape and np.array_equal(np.isnan(got), np.isnan(expected)), what
+    bound = RTOL * np.maximum(1.0, np.abs(expected)) + noise
+    off = np.argwhere(np.nan_to_num(np.abs(got - expected) - bound) > 0)
+    points = sorted({tuple(i[:expected.ndim - len(kernel.shape)]) for i in off})
+    assert len(points) <= 40, f"{what}: C and numpy differ beyond their tolerance at {len(points)} points"
+    batch = expected.shape[:expected.ndim - len(kernel.shape)]
+    p = np.array(list(nk.PARAMS.values()))
+    full = [np.broadcast_to(a, batch + a.shape[-1:]) for a in args] + [np.broadcast_to(p, batch + p.shape)] * (len(args) < 3)
+    for point in points:
+        exact = _exact(kernel)(np.concatenate([a[point] for a in full])).reshape(kernel.shape)
+        # as accurate as numpy up to libmvec's 4 ulp against libm's 1 (and never worse than RTOL·4)
+        numpy_error = np.maximum(np.abs(expected[point] - exact), RTOL * np.maximum(1.0, np.abs(exact)))
+        err = np.abs(got[point] - exact) - 4 * numpy_error - noise[point]
+        assert np.all(err <= 0), (f"{what}: at {point} entries {np.flatnonzero(err > 0)}: C {got[point][err > 0].tolist()}, "
+                                  f"numpy {expected[point][err > 0].tolist()}, exact {exact[err > 0].tolist()}")
+
+
+def test_regrasp_kernels_have_nested_entries(regrasp):
+    generated, _, ck, _ = regrasp
+    swept = {k.name for k in _swept(generated)}
+    assert {"psi", "dpsi_dlam", "torques", "effort_density"} <= swept
+    assert "goal_time" not in swept  # σ and p only: nothing to sweep
+    assert set(ck._NEST) == swept
+    header = next(text for name, text in generated.files.items() if name.endswith("_kernels.h"))
+    for name in swept:
+        assert f"nhgen_planar3r_regrasp_{name}_nest(long n_groups, long n_points" in header
+
+
+def test_grouped_batches_agree_with_numpy_where_every_sample_differs(regrasp):
+    """σ (B, 1, k) with B = 77 distinct samples (not a multiple of the C block) against λ
+    points: shared by all groups (stride 0), different in every group, and with p per group;
+    one σ against many λ (one group); and the flat batch (every point its own σ)."""
+    generated, nk, ck, box = regrasp
+    rng = np.random.default_rng(161)
+    B, T = 77, 130  # T: two C blocks and a remainder of 2
+    sigma = _sigma(rng, box, (B, 1))
+    assert len(np.unique(sigma[:, 0, :], axis=0)) == B
+    lam_shared = np.linspace(0.0, 1.0, T)[None, :, None]
+    lam_each = rng.uniform(0.0, 1.0, (B, T, 1))
+    p = np.array(list(nk.PARAMS.values()))
+    p_each = p * rng.uniform(0.9, 1.1, (B, 1, p.size))
+    flat_sigma = _sigma(rng, box, (B * 3,))
+    flat_lam = rng.uniform(0.0, 1.0, (B * 3, 1))
+    for k in _swept(generated):
+        fc = functools.partial(getattr(ck, k.name), threads=1)
+        cases = {"shared λ": (lam_shared, sigma, p), "λ per group": (lam_each, sigma, p),
+                 "p per group": (lam_shared, sigma, p_each), "one σ": (lam_shared[0], sigma[0, 0], p),
+                 "flat": (flat_lam, flat_sigma, p)}
+        for what, args in cases.items():
+            _close_to_numpy(nk, k, fc, args, f"{k.name} {what}", rng)
+
+
+def test_the_nested_entry_runs_exactly_for_grouped_batches(regrasp, monkeypatch):
+    _, nk, ck, box = regrasp
+    calls = []
+    entry = ck._NEST["psi"]
+    monkeypatch.setitem(ck._NEST, "psi", lambda *args: calls.append(args[:2]) or entry(*args))
+    rng = np.random.default_rng(5)
+    sigma = _sigma(rng, box, (9, 1))
+    lam = np.linspace(0.0, 1.0, 11)[None, :, None]
+    ck.psi(lam, sigma, threads=1)
+    assert calls == [(9, 11)]  # 9 groups of 11 points
+    ck.psi(lam[0], sigma[0, 0], threads=1)
+    assert calls[-1] == (1, 11)
+    calls.clear()
+    ck.psi(np.broadcast_to(lam, (9, 11, 1)).reshape(99, 1), np.broadcast_to(sigma, (9, 11, 13)).reshape(99, 13))
+    ck.psi(lam[:, :1], _sigma(rng, box, (1, 11)))  # σ varies along the last axis: no groups
+    assert calls == []
+
+
+def test_grouped_threads_give_identical_results(regrasp):
+    _, nk, ck, box = regrasp
+    sigma = _sigma(np.random.default_rng(7), box, (300, 1))  # 300 groups of 33: split over threads
+    lam = np.linspace(0.0, 1.0, 33)[None, :, None]
+    one = ck.psi(lam, sigma, threads=1)
+    assert one.shape == (300, 33, len(nk.CONSTRAINTS))
+    for threads in (2, 3):
+        assert np.array_equal(ck.psi(lam, sigma, threads=threads), one), threads

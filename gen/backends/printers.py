@@ -70,6 +70,17 @@ def c_name(name: str) -> str:
     return name + "_" if name in C_RESERVED else name
 
 
+MAX_PRODUCT_POWER = 64  # integer powers up to this are printed as products (relative error < n ulp)
+
+
+def _power_product(b: str, n: int) -> str:
+    """``b**n`` (n >= 1) as a parenthesised product by squaring: n = 5 → ``((b*b)*(b*b)*b)``."""
+    if n <= 4:
+        return b if n == 1 else "(" + "*".join([b] * n) + ")"
+    half = _power_product(b, n // 2)
+    return f"({half}*{half}*{b})" if n % 2 else f"({half}*{half})"
+
+
 class CExprPrinter(C99CodePrinter):
     """C99 spelling for the compiled backend: nhgen's local names, reciprocal powers as
     divisions, small integer powers as products, ``sinc`` with its limit at 0."""
@@ -87,6 +98,11 @@ class CExprPrinter(C99CodePrinter):
             n = int(e)
             prod = b if abs(n) == 1 else "(" + "*".join([b] * abs(n)) + ")"
             return prod if n > 0 else f"1.0/{prod}"
+        if e.is_Integer and abs(int(e)) <= MAX_PRODUCT_POWER:
+            # as products by squaring, (b*b)*(b*b)*b: like b**(k/2) below, a pow() call would
+            # keep GCC from vectorising the whole block loop (λ**5 of the regrasp polynomials)
+            prod = _power_product(b, abs(int(e)))
+            return prod if e > 0 else f"1.0/{prod}"
         if e.is_Rational and e.q == 2 and abs(e.p) <= 9:
             # b**(k/2) as sqrt(b) times an integer power: pow() has no SIMD variant, and one
             # pow call keeps GCC from vectorising the whole block loop; sqrt is a vector

@@ -11,6 +11,7 @@ import jinja2
 from .. import __version__
 from ..backends import BACKENDS, Backend
 from ..ir import PARAMETER, KernelModule, check_names, local_name  # noqa: F401  (check_names re-exported)
+from .nest import split_body
 from .statements import ConstantPool, kernel_body
 
 
@@ -138,10 +139,47 @@ def _kernel_context(kernel, bodies, printer):
         **common,
         "shape_tuple": repr(tuple(kernel.shape)),
         "unpack": unpack,
+        "nest": _nest_context(kernel, body),
         "temporaries": [(local_name(t), printer.doprint(e)) for t, e in body.temporaries],
         "outputs": [{"index": list(_index(kernel.shape, i)), "expr": printer.doprint(e)}
                     for i, e in enumerate(body.outputs)],
         "select": None,
+    }
+
+
+def _nest_context(kernel, body):
+    """The per-group / per-point split of a kernel with inner arguments (:mod:`gen.emit.nest`)
+    as the templates see it, indices into the kernel context's ``temporaries`` and
+    ``outputs``; None for a kernel without inner arguments."""
+    inner = kernel.inner_arguments
+    if not inner:
+        return None
+    split = split_body(body, [s for a in inner for s in a.symbols], [s for a in kernel.args for s in a.symbols])
+    group_used = set(split.hoisted)
+    for i in split.group:
+        group_used |= body.temporaries[i][1].free_symbols
+    for i in split.group_outputs:
+        group_used |= body.outputs[i].free_symbols
+    point_used = set()
+    for i in split.point:
+        point_used |= body.temporaries[i][1].free_symbols
+    for i in split.point_outputs:
+        point_used |= body.outputs[i].free_symbols
+
+    def entries(args, used):
+        return [{"arg": a.name, "index": i, "name": local_name(s), "parameter": a.role == PARAMETER}
+                for a in args for i, s in enumerate(a.symbols) if s in used]
+
+    names = {a.name for a in inner}
+    return {
+        "inner": [_arg_context(a) for a in inner],
+        "group_unpack": entries([a for a in kernel.args if a.name not in names], group_used),
+        "point_unpack": entries(inner, point_used),
+        "group": list(split.group),
+        "point": list(split.point),
+        "hoisted": [local_name(s) for s in split.hoisted],
+        "group_outputs": list(split.group_outputs),
+        "point_outputs": list(split.point_outputs),
     }
 
 
