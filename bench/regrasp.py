@@ -18,7 +18,11 @@ uniformly in the test's box Σ; a *check* is one σ evaluated on T uniform λ po
 With ``--compiled`` (issue 16, point 9) also, on one thread:
 
 - (d) the compiled C backend (``--backend c``, built with the system compiler): its batched
-  ``psi`` exactly as (a), ``threads=1``; and SKIP's ``adaptive_check`` on it (d');
+  ``psi`` exactly as (a), ``threads=1`` (σ (B, 1, k) against λ (1, T, 1): the nested entry,
+  which evaluates what depends on σ and p only once per sample); and SKIP's
+  ``adaptive_check`` on it (d'); (d-flat) for reference, the same kernel's flat entry on σ
+  and λ given per point ((B, T, k) and (B, T, 1), prepared before timing): every point
+  evaluates everything;
 - (e) CasADi's *compiled* Ψ: ``compile_c`` (CasADi's C code generator, ``cc -O3``) of ``psi``,
   ``.map(T)``, called once per sample through ``Function.buffer()`` (no DM conversion; σ
   rebound per sample) — the strongest per-sample CasADi baseline.
@@ -30,6 +34,7 @@ in the same places) before anything is timed. Times are best of k.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 import time
@@ -92,7 +97,7 @@ def casadi_buffer_checks(f_map_ext, sigma, lam_row, p, values=False):
     buf, evaluate = f_map_ext.buffer()
     lam_c = np.ascontiguousarray(lam_row, dtype=float)
     p_c = np.ascontiguousarray(p, dtype=float)
-    out = np.empty((lam_row.size, 43))
+    out = np.empty((lam_row.size, f_map_ext.size1_out(0)))
     buf.set_arg(0, memoryview(lam_c))
     buf.set_arg(2, memoryview(p_c))
     buf.set_res(0, memoryview(out))
@@ -109,11 +114,31 @@ def casadi_buffer_checks(f_map_ext, sigma, lam_row, p, values=False):
     return kept if values else ok
 
 
+def _flat_timed(k, blocks, p, n):
+    """As numpy_checks, on blocks with σ and λ given per point (flat_blocks, prepared before timing)."""
+    ok = np.empty(n, dtype=bool)
+    for s, lam_b, sigma_b in blocks:
+        v = k.psi(lam_b, sigma_b, p)
+        with np.errstate(invalid="ignore"):
+            ok[s:s + len(sigma_b)] = np.all(v <= 0.0, axis=(1, 2))
+    return ok
+
+
 def numpy_values(k, sigma, lam, p, block):
     """Ψ (N, T, n_c) from the batched kernel."""
     out = np.empty((len(sigma), lam.size, len(k.CONSTRAINTS)))
     for s in range(0, len(sigma), block):
         out[s:s + block] = k.psi(lam[None, :, None], sigma[s:s + block, None, :], p)
+    return out
+
+
+def flat_blocks(sigma, lam, block):
+    """(start, λ (b, T, 1), σ (b, T, k)) per block of samples, contiguous."""
+    out = []
+    for s in range(0, len(sigma), block):
+        b = len(sigma[s:s + block])
+        out.append((s, np.ascontiguousarray(np.broadcast_to(lam[None, :, None], (b, lam.size, 1))),
+                    np.ascontiguousarray(np.broadcast_to(sigma[s:s + block, None, :], (b, lam.size, sigma.shape[1])))))
     return out
 
 
@@ -164,6 +189,7 @@ def main(argv=None):
     T = args.t
     reps = args.repeats or (2 if args.quick else 5)
 
+    load_start = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
         k, kc, t_build = build(Path(tmp), args.compiled)
         if args.compiled:
@@ -230,10 +256,13 @@ def main(argv=None):
             ("(b') casadi point by point (reference)", t_pt * N / n_pt, f"first {n_pt} samples, scaled to N")]
     if args.compiled:
         t_c, ok_c = best_of(lambda: numpy_checks(k1, sigma, lam, p, args.block), reps)
+        blocks = flat_blocks(sigma, lam, args.block)
+        t_flat, ok_flat = best_of(lambda: _flat_timed(k1, blocks, p, len(sigma)), reps)
         t_buf, ok_buf = best_of(lambda: casadi_buffer_checks(f_ext_map, sigma, lam_row, p), max(1, min(reps, 3)))
         t_cskip, check_c = best_of(lambda: adaptive_check(k1, sigma, p, EPS_P), max(1, min(reps, 3)))
-        assert np.array_equal(ok_c, dense_ok) and np.array_equal(ok_buf, dense_ok)
+        assert np.array_equal(ok_c, dense_ok) and np.array_equal(ok_buf, dense_ok) and np.array_equal(ok_flat, dense_ok)
         rows += [("(d) compiled C backend psi, N x T, 1 thread", t_c, f"{ok_c.sum()} feasible"),
+                 ("(d-flat) its flat entry, sigma per point", t_flat, "reference: no per-sample hoisting"),
                  ("(d') SKIP adaptive_check on (d)", t_cskip,
                   f"{check_c.feasible.sum()} feasible (numpy: {check.feasible.sum()})"),
                  ("(e) casadi compiled psi.map(T), buffer()", t_buf, f"{ok_buf.sum()} feasible")]
@@ -253,8 +282,10 @@ def main(argv=None):
         r_b, r_e = t_ca / t_c, t_buf / t_c
         print(f"compiled Psi checks: (d)/(b) = {r_b:.1f}x (target >= 50x: {'met' if r_b >= 50 else 'NOT met'}); "
               f"(d)/(e) = {r_e:.1f}x (target >= 5x: {'met' if r_e >= 5 else 'NOT met'}); "
-              f"(d)/(a) = {t_np / t_c:.1f}x; SKIP (d')/(c) = {t_skip / t_cskip:.1f}x")
+              f"(d)/(a) = {t_np / t_c:.1f}x; SKIP (d')/(c) = {t_skip / t_cskip:.1f}x; "
+              f"hoisting (d-flat)/(d) = {t_flat / t_c:.1f}x")
         print(f"C library: {k_c.BUILD_INFO.get('flags', '')}")
+        print("1-min load average: start {:.2f}, end {:.2f}".format(load_start[0], os.getloadavg()[0]))
     print(f"casadi {ca.__version__}, numpy {np.__version__}")
 
 
