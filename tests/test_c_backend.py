@@ -398,3 +398,31 @@ def test_grouped_threads_give_identical_results(regrasp):
     assert one.shape == (300, 33, len(nk.CONSTRAINTS))
     for threads in (2, 3):
         assert np.array_equal(ck.psi(lam, sigma, threads=threads), one), threads
+
+
+def test_regrasp_cli_plans_on_the_compiled_kernels_when_built_and_falls_back(regrasp, cache, tmp_path):
+    """`nhgen regrasp --kernels auto` (the default) on a folder generated with c: the compiled
+    kernels, said once; the same plan as `--kernels numpy`; without a compiler (and a fresh
+    cache) the numpy kernels, said once, and again the same plan."""
+    import json
+
+    spec, root = EXAMPLES / "planar3r_regrasp.yaml", tmp_path / "out"
+    env = subprocess_env(XDG_CACHE_HOME=str(cache))
+    made = run_cli("generate", spec, "-o", root, "--backend", "numpy,casadi,c", "-q", env=env)
+    assert made.returncode == 0, made.stderr
+    common = ("regrasp", spec, "-o", root, "--seed", "0", "--samples", "250", "--serial")
+    plans = {}
+    for name, extra, run_env, said in (
+            ("c", (), env, "kernels: compiled C ("),
+            ("numpy", ("--kernels", "numpy"), env, "kernels: numpy (asked for)"),
+            ("fallback", (), subprocess_env(XDG_CACHE_HOME=str(tmp_path / "fresh"), CC="/bin/false"),
+             "kernels: numpy (the C library did not build")):
+        ran = run_cli(*common, *extra, "--out", tmp_path / f"{name}.json", env=run_env)
+        assert ran.returncode == 0, ran.stdout + ran.stderr
+        assert ran.stderr.count("kernels: ") == 1 and said in ran.stderr, (name, ran.stderr)
+        assert "generating" not in ran.stderr and "RuntimeWarning" not in ran.stderr
+        plans[name] = json.loads((tmp_path / f"{name}.json").read_text(encoding="utf-8"))
+    assert not list((tmp_path / "fresh").rglob("*.so"))
+    for name in ("numpy", "fallback"):
+        assert plans[name]["sigma"] == pytest.approx(plans["c"]["sigma"], rel=1e-12, abs=1e-12), name
+        assert plans[name]["n_feasible"] == plans["c"]["n_feasible"] > 0, name
