@@ -1,7 +1,7 @@
 """Compiled C backend benchmark against every baseline, one command:
 
     python bench/c_backend.py [--sizes 100000,1000000] [--repeat 5] [--textbook-points 10000]
-                              [--out bench/out]
+                              [--out bench/out] [--scaling]
 
 For sphere_on_sphere ``vector_fields`` and ``extended_fields`` and harmonic_on_plane
 ``vector_fields``, on the same (N, n) state buffer:
@@ -24,6 +24,12 @@ For sphere_on_sphere ``vector_fields`` and ``extended_fields`` and harmonic_on_p
   array (memory traffic); ``copy_floor_fresh``: the same into a freshly allocated array, as
   every kernel call allocates its result (first-touch page faults; on this VM they cost more
   than the copy at 10^6 points).
+
+With ``--scaling`` only the C backend's thread scaling is measured instead: ``threads=1``
+against ``threads=2`` on the same buffer, the calls alternated (1, 2, 1, 2, …) so that a
+change of the machine's load hits both alike, medians of ``--repeat``; for the cases above
+and for the regrasp Ψ of examples/planar3r_regrasp.yaml through the nested entry (σ (N/257,
+1, 13) against 257 shared λ: threads split the samples).
 
 Every method is checked against the numpy kernel before it is timed (relative 1e-12).
 Medians of ``--repeat`` calls after a warm-up; ratios are within one run. Generation
@@ -215,6 +221,51 @@ def table(rows):
     return "\n".join(lines)
 
 
+def alternated(one, two, repeat):
+    """Medians of ``one`` and ``two`` called alternately ``repeat`` times each (after a warm-up)."""
+    one(), two()
+    times = ([], [])
+    for _ in range(repeat):
+        for fn, out in zip((one, two), times):
+            t0 = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - t0)
+    return statistics.median(times[0]), statistics.median(times[1])
+
+
+def scaling(cases, sizes, repeat, tmp):
+    """``--scaling``: C at 1 and 2 threads, alternated, per case and size; then the regrasp Ψ."""
+    rows = []
+    for name in sorted({c[0] for c in cases}):
+        write_tree_atomic(tmp / name, generate(ROOT / "examples" / f"{name}.yaml", ("numpy", "c")).files)
+    regrasp = "planar3r_regrasp"
+    write_tree_atomic(tmp / regrasp, generate(ROOT / "examples" / f"{regrasp}.yaml", ("numpy", "c")).files)
+    for name, kname in list(cases) + [(regrasp, "psi")]:
+        nk, ck = load_kernels(tmp / name, "numpy"), load_kernels(tmp / name, "c")
+        f = getattr(ck, kname)
+        for n in sizes:
+            rng = np.random.default_rng(0)
+            if name == regrasp:
+                import yaml
+
+                box = yaml.safe_load((ROOT / "examples" / f"{regrasp}.yaml").read_text(encoding="utf-8"))["regrasp"]["box"]
+                lower, upper = (np.array([float(box[s][i]) for s in nk.SIGMA]) for i in (0, 1))
+                sigma = rng.uniform(lower, upper, (max(1, n // 257), 1, lower.size))
+                lam = np.linspace(0.0, 1.0, 257)[None, :, None]
+                args, kw, points = (lam, sigma), {}, sigma.shape[0] * 257
+            else:
+                args = (np.stack([rng.uniform(lo, hi, n) for lo, hi in RANGE[name]], axis=-1),)
+                kw, points = {"check": False}, n
+            assert np.array_equal(f(*args, **kw, threads=2), f(*args, **kw, threads=1))
+            load0 = os.getloadavg()[0]
+            t1, t2 = alternated(lambda: f(*args, **kw, threads=1), lambda: f(*args, **kw, threads=2), repeat)
+            rows.append({"example": name, "kernel": kname, "N": points, "c_1thread": t1, "c_2threads": t2,
+                         "load": (load0, os.getloadavg()[0])})
+            print(f"{name:18} {kname:16} N={points:>8}  1 thread {t1 * 1e3:.3g} ms, 2 threads {t2 * 1e3:.3g} ms, "
+                  f"2 thr / 1 = {t1 / t2:.2f}x (load {load0:.2f}-{os.getloadavg()[0]:.2f})", flush=True)
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", default="100000,1000000")
@@ -223,6 +274,8 @@ def main():
     ap.add_argument("--out", default=str(ROOT / "bench" / "out"))
     ap.add_argument("--cases", default=",".join(f"{e}.{k}" for e, k in CASES),
                     help="comma-separated example.kernel (default: all three)")
+    ap.add_argument("--scaling", action="store_true",
+                    help="only the C backend at 1 and 2 threads, alternated (and the regrasp psi)")
     args = ap.parse_args()
     cases = [tuple(c.split(".")) for c in args.cases.split(",") if c]
     sizes = [int(float(s)) for s in args.sizes.split(",")]
@@ -230,6 +283,14 @@ def main():
     print(info["uptime_start"], flush=True)
     tmp = Path(tempfile.mkdtemp(prefix="nhgen-cbench-"))
     os.environ["XDG_CACHE_HOME"] = str(tmp / "cache")
+    if args.scaling:
+        rows = scaling(cases, sizes, args.repeat, tmp)
+        info["uptime_end"] = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+        print(info["uptime_end"])
+        print(info["top_start"])
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        (Path(args.out) / "c_backend_scaling.json").write_text(json.dumps({"machine": info, "rows": rows}, indent=2))
+        return
     mods, setup = {}, {}
     for name in sorted({c[0] for c in cases}):
         result = generate(ROOT / "examples" / f"{name}.yaml", ("numpy", "c", "casadi"))
