@@ -426,3 +426,17 @@ def test_regrasp_cli_plans_on_the_compiled_kernels_when_built_and_falls_back(reg
     for name in ("numpy", "fallback"):
         assert plans[name]["sigma"] == pytest.approx(plans["c"]["sigma"], rel=1e-12, abs=1e-12), name
         assert plans[name]["n_feasible"] == plans["c"]["n_feasible"] > 0, name
+
+
+def test_nested_c_source_is_deterministic(regrasp):
+    """The split into group and point statements does not depend on the hash seed."""
+    generated = regrasp[0]
+    expected = hashlib.sha256("".join(generated.files[f] for f in sorted(generated.files)
+                                      if f.endswith((".c", ".h", "c_kernels.py"))).encode()).hexdigest()
+    digests = set()
+    for seed in ("3", "4"):
+        result = subprocess.run([sys.executable, "-c", RENDER, str(ROOT), str(EXAMPLES / "planar3r_regrasp.yaml")],
+                                env=subprocess_env(PYTHONHASHSEED=seed), capture_output=True, text=True, timeout=600)
+        assert result.returncode == 0, result.stderr
+        digests.add(result.stdout.strip())
+    assert digests == {expected}
