@@ -190,16 +190,17 @@ def main(argv=None):
     reps = args.repeats or (2 if args.quick else 5)
 
     load_start = os.getloadavg()
-    with tempfile.TemporaryDirectory() as tmp:
-        k, kc, t_build = build(Path(tmp), args.compiled)
-        if args.compiled:
-            began = time.perf_counter()
-            k_c = load_kernels(Path(tmp) / "regrasp3", "c")
-            k_c.build()
-            k1 = OneThread(k_c)
-            f_ext = kc.compile_c(Path(tmp) / "casadi_c", names=("psi",))["psi"]
-            f_ext_map = f_ext.map("psi_map", "serial", T, [1, 2], [])  # σ and p shared by the T points
-            t_compile = time.perf_counter() - began
+    scratch = tempfile.TemporaryDirectory()  # removed at the end: CasADi's compiled psi lives in it
+    tmp = scratch.name
+    k, kc, t_build = build(Path(tmp), args.compiled)
+    if args.compiled:
+        began = time.perf_counter()
+        k_c = load_kernels(Path(tmp) / "regrasp3", "c")
+        k_c.build()
+        k1 = OneThread(k_c)
+        f_ext = kc.compile_c(Path(tmp) / "casadi_c", names=("psi",))["psi"]
+        f_ext_map = f_ext.map("psi_map", "serial", T, [1, 2], [])  # σ and p shared by the T points
+        t_compile = time.perf_counter() - began
     p = np.array([k.PARAMS[name] for name in k.PARAMS])
     sigma = np.random.default_rng(args.seed).uniform(LOWER, UPPER, (N, LOWER.size))
     lam = np.linspace(0.0, 1.0, T)
@@ -287,6 +288,9 @@ def main(argv=None):
         print(f"C library: {k_c.BUILD_INFO.get('flags', '')}")
         print("1-min load average: start {:.2f}, end {:.2f}".format(load_start[0], os.getloadavg()[0]))
     print(f"casadi {ca.__version__}, numpy {np.__version__}")
+    if args.compiled:
+        del f_ext, f_ext_map  # CasADi removes its compiled files when they are released
+    scratch.cleanup()
 
 
 if __name__ == "__main__":
