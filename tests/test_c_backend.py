@@ -440,3 +440,16 @@ def test_nested_c_source_is_deterministic(regrasp):
         assert result.returncode == 0, result.stderr
         digests.add(result.stdout.strip())
     assert digests == {expected}
+
+
+def test_few_groups_of_many_points_give_identical_results_on_threads(regrasp):
+    """One σ (and three σ) against 5000 λ: the points are split over the threads."""
+    generated, nk, ck, box = regrasp
+    rng = np.random.default_rng(8)
+    lam = rng.uniform(0.0, 1.0, (5000, 1))
+    for sigma in (_sigma(rng, box, ()), _sigma(rng, box, (3, 1))):
+        one = ck.psi(lam, sigma, threads=1)
+        for threads in (2, 3):
+            assert np.array_equal(ck.psi(lam, sigma, threads=threads), one), (sigma.shape, threads)
+        _close_to_numpy(nk, generated.module.kernel("psi"), functools.partial(ck.psi, threads=2), (lam, sigma),
+                        f"psi {sigma.shape} x {lam.shape}", rng)
