@@ -221,11 +221,11 @@ class ArmDynamics:
 
 def assemble(name, n, q, qd, q_d, qd_d, qdd_d, params: Parameters, M, V, friction,
              fk, fk_shape, fk_doc, jacobian, jacobian_shape, jacobian_doc, kp, kd,
-             description="", trig_ops: int = SMALL_OPS) -> ArmDynamics:
-    """Christoffel ``C``, ``G = ∂V/∂q`` and the computed-torque law from ``M``, ``V``, ``Γ``;
-    terms of at most ``trig_ops`` operations are trigsimp'ed (0: none)."""
-    C = christoffel_matrix(M, q, qd, trig_ops)
-    G = gravity_from_potential(V, q, trig_ops)
+             description="", trig_ops: int = SMALL_OPS, C=None, G=None) -> ArmDynamics:
+    """Christoffel ``C``, ``G = ∂V/∂q`` (unless given) and the computed-torque law from ``M``,
+    ``V``, ``Γ``; terms of at most ``trig_ops`` operations are trigsimp'ed (0: none)."""
+    C = christoffel_matrix(M, q, qd, trig_ops) if C is None else C
+    G = gravity_from_potential(V, q, trig_ops) if G is None else G
     torque = computed_torque_law(M, C, G, friction, q, qd, q_d, qd_d, qdd_d, kp, kd)
     return ArmDynamics(name, n, q, qd, q_d, qd_d, qdd_d, dict(params.defaults), M, C, G, friction,
                        V, fk, fk_shape, fk_doc, jacobian, jacobian_shape, jacobian_doc, torque,

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import sympy
 
+from . import bodyjac
 from .lagrange import (SMALL_OPS, ArmDynamics, Parameters, assemble, friction_vector,
                        gain_parameters, joint_symbols, small_trigsimp)
 
@@ -112,8 +113,23 @@ def _check_twist(xi, i):
         raise ValueError(f"joint {i}: the axis ω of a twist must be a unit vector (|ω|² = {norm2})")
 
 
+METHODS = ("fast", "expand")
+
+
+def _has_pitch(twists) -> bool:
+    """Whether some revolute twist has ω·v ≠ 0 (a screw joint: q_j enters beside its sine/cosine)."""
+    for xi in twists:
+        w, v = sympy.Matrix(xi[3:]), sympy.Matrix(xi[:3])
+        if any(sympy.sympify(e) != 0 for e in w) and sympy.expand((w.T * v)[0, 0]) != 0:
+            return True
+    return False
+
+
 def _build(name, twists, com_frames, tool, links, P: Parameters, *, up, gravity, coulomb,
-           epsilon, kp, kd, trig_ops, description):
+           epsilon, kp, kd, trig_ops, description, method="fast", times=None):
+    """The arm's :class:`ArmDynamics` by ``method`` (see :data:`METHODS` and :func:`poe_arm`)."""
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
     n = len(twists)
     if len(com_frames) != n or len(links) != n:
         raise ValueError(f"{n} joints need {n} COM frames and {n} links")
@@ -129,7 +145,17 @@ def _build(name, twists, com_frames, tool, links, P: Parameters, *, up, gravity,
     eps = P.value("eps_c", epsilon) if coulomb else None
     kp, kd = gain_parameters(P, n, kp, kd)
     up = sympy.Matrix([_exact(u) for u in up])
+    friction = friction_vector(qd, b, fc if coulomb else None, eps)
+    fk_doc = "tool pose g_st(q) = e^{ξ̂1 q1}⋯e^{ξ̂n qn} g_st(0), homogeneous (R, p; 0, 1)"
+    jac_doc = "geometric Jacobian of the tool in base coordinates, rows (ṗx, ṗy, ṗz, ωx, ωy, ωz)"
 
+    if method == "fast" and not _has_pitch(twists):
+        M, C, G, V, g_st, jac = bodyjac.derive(q, qd, twists, com_frames, tool, masses, inertias, g,
+                                               list(up), list(P.defaults), times)
+        return assemble(name, n, q, qd, q_d, qd_d, qdd_d, P, M, V, friction, g_st, (4, 4), fk_doc,
+                        jac, (6, n), jac_doc, kp, kd, description=description, C=C, G=G)
+
+    # method "expand": sympy trees, entries expanded and trigsimp'ed when small (trig_ops).
     E = [_simplify(twist_exp(twists[j], q[j]), trig_ops) for j in range(n)]
     M = sympy.zeros(n, n)
     V = sympy.S.Zero
@@ -163,24 +189,26 @@ def _build(name, twists, com_frames, tool, links, P: Parameters, *, up, gravity,
         # ṗ = v_s + ω_s × p for the spatial velocity twist (v_s, ω_s) of the tool.
         jac[:3, j] = (v_s + w_s.cross(p_tool)).applyfunc(lambda e: small_trigsimp(e, trig_ops))
         jac[3:, j] = w_s.applyfunc(lambda e: small_trigsimp(e, trig_ops))
-    friction = friction_vector(qd, b, fc if coulomb else None, eps)
-    return assemble(
-        name, n, q, qd, q_d, qd_d, qdd_d, P, M, V, friction,
-        g_st, (4, 4), "tool pose g_st(q) = e^{ξ̂1 q1}⋯e^{ξ̂n qn} g_st(0), homogeneous (R, p; 0, 1)",
-        jac, (6, n), "geometric Jacobian of the tool in base coordinates, rows (ṗx, ṗy, ṗz, ωx, ωy, ωz)",
-        kp, kd, description=description, trig_ops=trig_ops,
-    )
+    return assemble(name, n, q, qd, q_d, qd_d, qdd_d, P, M, V, friction, g_st, (4, 4), fk_doc,
+                    jac, (6, n), jac_doc, kp, kd, description=description, trig_ops=trig_ops)
 
 
 def poe_arm(twists, com_frames, links, tool=None, *, up=(0, 0, 1), gravity=9.81, coulomb=False,
             epsilon=0.01, kp=100.0, kd=20.0, numeric=False, trig_ops=SMALL_OPS,
-            name="poe_arm") -> ArmDynamics:
+            name="poe_arm", method="fast", times=None) -> ArmDynamics:
     """A spatial arm from product-of-exponentials data.
 
     ``twists``: n 6-vectors ξ_i = (v, ω) in the base frame at q = 0 (ω unit or 0);
     ``com_frames``: n 4×4 rest poses g_sl_i(0) of the link COM frames; ``links``: n
     :class:`SpatialLink`; ``tool``: g_st(0) (default: the last COM frame). Gravity is
     ``−g·up`` (``up`` a unit vector). Returns :class:`ArmDynamics` (see the module docstring for shapes).
+
+    ``method``: ``"fast"`` (default) derives in exact trigonometric polynomials
+    (:mod:`gen.dynamics.bodyjac`; arms with a screw joint, ω·v ≠ 0, take the other path);
+    ``"expand"`` on sympy trees, expanding and trigsimp'ing entries of at most ``trig_ops``
+    operations (the earlier path, kept as a reference; ``trig_ops`` only acts there).
+    Both give the same functions of (q, q̇, p). ``times``: a dict that receives the fast
+    path's CPU seconds per stage (:data:`gen.dynamics.bodyjac.STAGES`).
     """
     twists = [[_exact(e) for e in xi] for xi in twists]
     for i, xi in enumerate(twists, start=1):
@@ -193,6 +221,7 @@ def poe_arm(twists, com_frames, links, tool=None, *, up=(0, 0, 1), gravity=9.81,
     n = len(twists)
     return _build(name, twists, com_frames, tool, list(links), P, up=up, gravity=gravity,
                   coulomb=coulomb, epsilon=epsilon, kp=kp, kd=kd, trig_ops=trig_ops,
+                  method=method, times=times,
                   description=f"Spatial {n}-joint arm (POE), gravity along −up = {tuple(-sympy.Matrix(up))}.")
 
 
@@ -219,13 +248,15 @@ def _dh_matrix(theta, d, a, alpha) -> sympy.Matrix:
 
 
 def dh_arm(rows, links, tool=None, *, up=(0, 0, 1), gravity=9.81, coulomb=False, epsilon=0.01,
-           kp=100.0, kd=20.0, numeric=False, trig_ops=SMALL_OPS, name="dh_arm") -> ArmDynamics:
+           kp=100.0, kd=20.0, numeric=False, trig_ops=SMALL_OPS, name="dh_arm", method="fast",
+           times=None) -> ArmDynamics:
     """A spatial arm from standard DH rows (:class:`DH`), converted to POE at q = 0.
 
     Joint i moves about / along z_{i−1} through o_{i−1} (frame i−1 at rest); link i's COM
     frame is frame i translated to ``rows[i].com``; the tool frame is frame n (times ``tool``,
     a constant 4×4 offset, if given). ``a_i``, ``d_i`` and the COM offsets are parameters
     when given as Python numbers (see the module docstring); α_i and offsets are constants.
+    ``method``, ``trig_ops``, ``times``: as in :func:`poe_arm`.
     """
     rows = list(rows)
     links = list(links)
@@ -253,4 +284,5 @@ def dh_arm(rows, links, tool=None, *, up=(0, 0, 1), gravity=9.81, coulomb=False,
 
     return _build(name, twists, com_frames, g_st0, links, P, up=up, gravity=gravity,
                   coulomb=coulomb, epsilon=epsilon, kp=kp, kd=kd, trig_ops=trig_ops,
+                  method=method, times=times,
                   description=f"Spatial {n}-joint arm (DH), gravity along −up = {tuple(-sympy.Matrix(up))}.")
