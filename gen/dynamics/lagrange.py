@@ -114,8 +114,11 @@ def friction_vector(qd, viscous, coulomb=None, eps=None) -> sympy.Matrix:
 def computed_torque_law(M, C, G, F, q, qd, q_d, qd_d, qdd_d, kp, kd) -> sympy.Matrix:
     """``τ = M (q̈_d + K_d (q̇_d − q̇) + K_p (q_d − q)) + C q̇ + G + Γ`` with diagonal gains; (n, 1)."""
     n = len(q)
-    a = sympy.Matrix([qdd_d[i] + kd[i] * (qd_d[i] - qd[i]) + kp[i] * (q_d[i] - q[i]) for i in range(n)])
-    return M * a + C * sympy.Matrix(qd) + G + F
+    a = [qdd_d[i] + kd[i] * (qd_d[i] - qd[i]) + kp[i] * (q_d[i] - q[i]) for i in range(n)]
+    # One Add per row (the same expression as M a + C q̇ + G + Γ): sympy's matrix product
+    # spends seconds on assumption queries about large entries.
+    return sympy.Matrix([sympy.Add(*[M[i, j] * a[j] for j in range(n)], *[C[i, j] * qd[j] for j in range(n)],
+                                   G[i], F[i]) for i in range(n)])
 
 
 def joint_symbols(n: int):
@@ -212,8 +215,8 @@ class ArmDynamics:
 
     @property
     def kinetic(self) -> sympy.Expr:
-        v = sympy.Matrix(self.qd)
-        return (v.T * self.M * v)[0, 0] / 2
+        n, v = self.n, self.qd  # a plain sum: the matrix product queries assumptions of large entries
+        return sympy.Add(*[sympy.Add(*[v[i] * self.M[i, j] for i in range(n)]) * v[j] for j in range(n)]) / 2
 
     def param_names(self) -> tuple[str, ...]:
         return tuple(s.name for s in self.params)
