@@ -275,3 +275,22 @@ def test_puma_tool_pose_matches_the_dh_product(puma):
             A[:3, 3] = [t["a"] * np.cos(qi), t["a"] * np.sin(qi), t["d"]]
             T = T @ A
         _close(k.forward_kinematics(q, p), T, 1e-12, "tool pose")
+
+
+@pytest.mark.slow
+def test_puma_with_every_length_a_parameter_matches_newton_euler(tmp_path):
+    """``symbolic_zeros=True``: the zero DH lengths and COM coordinates become parameters;
+    with non-zero values for them the hand RNE (same table code) must still agree."""
+    arm = puma560(symbolic_zeros=True)
+    write_tree_atomic(tmp_path, {"numpy_kernels.py": render_module(dynamics_module("puma_all", arm), "numpy")})
+    k = load_kernels(tmp_path)
+    assert {"a1", "d2", "rcx1", "a6", "d6"} <= set(k.PARAMS)
+    rng = np.random.default_rng(16)
+    for _ in range(5):
+        p = _random_params(k.PARAMS, rng)  # the zero lengths and offsets drawn from U(0, 0.3)
+        P = dict(zip(k.PARAMS, p))
+        q, qd = rng.uniform(-np.pi, np.pi, 6), rng.normal(size=6) * 2
+        M, C, G = rne_dynamics(puma_table(P), q, qd, P["g"])
+        _close(k.mass_matrix(q, p), M, 1e-10, "M")
+        _close(k.coriolis_matrix(q, qd, p), C, 1e-10, "C")
+        _close(k.gravity(q, p), G, 1e-10, "G")
