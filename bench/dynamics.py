@@ -1,6 +1,7 @@
 """Derivation time of a 6-axis arm (PUMA 560 from DH data): this checkout against a baseline, same run.
 
-    python bench/dynamics.py [--baseline 1f6452f] [--timeout 400] [--cpu 0] [--only NAME,…] [--json FILE]
+    python bench/dynamics.py [--baseline 1f6452f] [--timeout 300] [--cpu 0] [--only NAME,…]
+                             [--variants puma560,puma560_symbolic_zeros] [--json FILE]
 
 What is timed, per configuration, each in a fresh interpreter pinned to one core (CPU
 seconds of the child, stage by stage):
@@ -16,8 +17,9 @@ Configurations: ``new`` is this checkout's default (``method="fast"``; its deriv
 split further, :data:`gen.dynamics.bodyjac.STAGES`); ``base`` and ``base_trig0`` are the
 baseline revision's ``dh_arm`` — exported with ``git archive``, run by the same interpreter —
 with its default options and with ``trig_ops=0`` (no trigsimp: the fastest of its options to
-derive). A run past ``--timeout`` wall seconds is stopped and reported as "> N s", N the CPU seconds
-the child had used (interpreter start and imports included), with the stages it finished. The PUMA's rows are made here from this checkout's
+derive). A run past ``--timeout`` CPU seconds of the child (``/proc``; on a shared machine CPU time is
+the figure that load does not inflate) is stopped and reported as "> N s", N the CPU seconds
+it had used (interpreter start and imports included), with the stages it finished. The PUMA's rows are made here from this checkout's
 :mod:`gen.dynamics.presets` and handed to both trees as plain data. ``uptime`` is printed
 before and after.
 """
@@ -121,9 +123,19 @@ def worker(tree: str, payload: str) -> None:
 
 # -- the parent ------------------------------------------------------------------------------
 
-def run(tree: Path, rows, links, options, split, timeout, cpu, scratch: Path):
+def child_cpu(pid: int) -> float:
+    """User + system CPU seconds of a running process (Linux ``/proc``; 0 where unreadable)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
+def run(tree: Path, rows, links, options, split, timeout, cpu, scratch: Path, wall_limit: float):
     """``({stage: record}, finished, child CPU seconds)`` of one configuration in a child
-    interpreter; past ``timeout`` wall seconds the child is killed (its CPU time still counted)."""
+    interpreter; past ``timeout`` CPU seconds (or ``wall_limit`` wall seconds) the child is
+    killed, its CPU time still counted."""
     payload = json.dumps({"rows": rows, "links": links, "options": options, "split": split})
     command = [sys.executable, str(Path(__file__).resolve()), "--worker", str(tree), payload]
     pin = (lambda: os.sched_setaffinity(0, {cpu})) if cpu is not None and cpu >= 0 else None
@@ -139,7 +151,7 @@ def run(tree: Path, rows, links, options, split, timeout, cpu, scratch: Path):
                     if not finished:
                         raise RuntimeError(f"{tree}: the worker failed:\n{err_path.read_text()}")
                     break
-                if time.perf_counter() - start > timeout:
+                if child_cpu(child.pid) > timeout or time.perf_counter() - start > wall_limit:
                     child.kill()
                     _, _, usage = os.wait4(child.pid, 0)
                     finished = False
@@ -166,7 +178,10 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--worker", nargs=2, help=argparse.SUPPRESS)
     parser.add_argument("--baseline", default=DEFAULT_BASELINE, help=f"git revision (default {DEFAULT_BASELINE})")
-    parser.add_argument("--timeout", type=float, default=400.0, help="wall seconds per configuration (default 400)")
+    parser.add_argument("--timeout", type=float, default=300.0,
+                        help="CPU seconds of the child per configuration (default 300)")
+    parser.add_argument("--wall-limit", type=float, default=3600.0,
+                        help="wall seconds per configuration whatever the CPU time (default 3600)")
     parser.add_argument("--cpu", type=int, default=0, help="core to pin the children to (default 0; -1: none)")
     parser.add_argument("--only", default="", help="comma-separated configurations (new, base, base_trig0)")
     parser.add_argument("--variants", default=",".join(VARIANTS), help=f"comma-separated, of {', '.join(VARIANTS)}")
@@ -189,7 +204,7 @@ def main(argv=None) -> int:
                 tree, options = CONFIGS[config]
                 start = time.perf_counter()
                 records, finished, child_cpu = run(trees[tree], rows, links, options, tree == "this",
-                                                   args.timeout, args.cpu, Path(scratch))
+                                                   args.timeout, args.cpu, Path(scratch), args.wall_limit)
                 wall = time.perf_counter() - start
                 total = sum(r["cpu"] for r in records.values())
                 results.append({"variant": variant, "config": config, "options": options, "finished": finished,
