@@ -18,6 +18,7 @@ import pytest
 import sympy
 
 from gen.dynamics import DH, SpatialLink, dh_arm, dynamics_module, poe_arm
+from gen.dynamics.bodyjac import STAGES
 from gen.dynamics.presets import PUMA560_POSES, puma560
 from gen.dynamics.trigpoly import TrigRing
 from gen.emit import render_module, write_tree_atomic
@@ -65,9 +66,12 @@ def test_trig_ring_normal_form_and_derivative():
             assert abs(sympy.lambdify((q1, q2, a), R.to_sympy(dp))(*v) - fd) <= 1e-7 * max(1.0, abs(fd))
 
 
-def test_unknown_method_is_refused():
+def test_unknown_method_is_refused_and_the_default_is_the_fast_path():
     with pytest.raises(ValueError, match="method must be one of"):
         dh_arm([DH(a=1.0)], [SpatialLink()], method="simplify")
+    times = {}
+    dh_arm([DH(a=1.0), DH(a=0.5)], [SpatialLink(), SpatialLink()], times=times)
+    assert set(times) == set(STAGES)  # only the fast path reports its stages
 
 
 # ---------------------------------------------------------------- fast vs expand, 3 axes
