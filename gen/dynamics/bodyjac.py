@@ -1,7 +1,8 @@
 """The fast spatial-arm derivation: body Jacobians and Christoffel symbols in exact trig polynomials.
 
-Same model as :func:`gen.dynamics.spatial._build_expand` (docs/theory.md §11, Murray, Li &
-Sastry ch. 4), computed in :class:`gen.dynamics.trigpoly.TrigRing` instead of on sympy trees:
+Same model as the ``method="expand"`` path of :mod:`gen.dynamics.spatial` (docs/theory.md
+§11, Murray, Li & Sastry ch. 4), computed in :class:`gen.dynamics.trigpoly.TrigRing` instead
+of on sympy trees:
 
 - Link i's body Jacobian column j ≤ i is ``ξ_j^† = Ad⁻¹_{h_ij} ξ_j`` with
   ``h_ij = e^{ξ̂_{j+1} q_{j+1}} ⋯ e^{ξ̂_i q_i} g_sl_i(0)``: the factor ``e^{ξ̂_j q_j}`` is left

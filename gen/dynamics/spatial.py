@@ -12,6 +12,10 @@ generalised inertia is ``𝓜_i = diag(m_i 1₃, 𝓘_i)`` (𝓘_i about the COM
 axes), ``M = Σ_i J_iᵀ 𝓜_i J_i``; ``C`` from the Christoffel symbols of ``M``; ``G = ∂V/∂q``
 with ``V = Σ_i m_i g (up · p_ci)``, gravity ``−g·up``; friction ``b q̇ (+ fc tanh(q̇/ε))``.
 
+How: by default (``method="fast"``) every entry is computed as an exact polynomial in the
+joints' cosines and sines by :mod:`gen.dynamics.bodyjac`; ``method="expand"`` works on sympy
+trees and expands/trigsimps small entries (``trig_ops``), the earlier path.
+
 Kinematics: ``fk`` is the 4×4 homogeneous tool pose ``g_st(q)``; ``jacobian`` (6, n) the
 geometric Jacobian of the tool frame in base coordinates, rows ``(ṗ_x, ṗ_y, ṗ_z, ω_x, ω_y,
 ω_z)`` — the velocity of the tool origin and the (spatial) angular velocity, ``[ṗ; ω] = J q̇``.
