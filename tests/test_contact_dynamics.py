@@ -131,6 +131,34 @@ def test_delassus_drift_and_step_blocks_against_numeric_linear_algebra(k):
                                    - dt * k.jdot_nu(x, p), rtol=1e-10, atol=1e-10)
 
 
+def _split(k, flat):
+    out, start = {}, 0
+    for name, shape in k.STEP_BLOCKS:
+        size = int(np.prod(shape))
+        out[name] = flat[..., start:start + size].reshape(flat.shape[:-1] + tuple(shape))
+        start += size
+    assert start == flat.shape[-1]
+    return out
+
+
+def test_step_blocks_are_the_single_kernels_in_one_call(k):
+    """The fused kernel's blocks against the separate kernels (M⁻¹ against numpy's inverse of
+    mass_matrix), at one state and over a batch."""
+    rng = np.random.default_rng(5)
+    p = _p(k)
+    X = np.array([_random_state(rng) for _ in range(6)])
+    batch = _split(k, k.step_blocks(X, p))
+    for i, x in enumerate(X):
+        blocks = _split(k, k.step_blocks(x, p))
+        expected = {"Minv": np.linalg.inv(k.mass_matrix(x, p)), "h": k.bias(x, p), "J": k.contact_jacobian(x, p),
+                    "Jdot_nu": k.jdot_nu(x, p), "gaps": k.gaps(x, p), "face": k.face_coordinates(x, p),
+                    "hand": k.hand(x, p), "hand_jacobian": k.hand_jacobian(x, p), "arm_gravity": k.arm_gravity(x, p)}
+        assert set(blocks) == set(expected)
+        for name, value in expected.items():
+            np.testing.assert_allclose(blocks[name], value, rtol=1e-12, atol=1e-13, err_msg=name)
+            np.testing.assert_array_equal(batch[name][i], blocks[name], err_msg=name)
+
+
 def test_casadi_kernels_agree_with_numpy(k):
     import casadi as ca
 
@@ -139,7 +167,8 @@ def test_casadi_kernels_agree_with_numpy(k):
     p = _p(k)
     x, tau, F = _random_state(rng), rng.normal(size=2), rng.normal(size=2 * len(k.CONTACTS))
     for name, args in [("mass_matrix", (x,)), ("bias", (x,)), ("delassus", (x,)), ("drift", (x, tau)),
-                       ("step_vector", (x, tau)), ("velocity_update", (x, tau, F)), ("hand", (x,))]:
+                       ("step_vector", (x, tau)), ("velocity_update", (x, tau, F)), ("hand", (x,)),
+                       ("step_blocks", (x,))]:
         a = np.asarray(getattr(k, name)(*args, p))
         b = np.array(getattr(c, name)(*(ca.DM(list(v)) for v in (*args, p))), float).reshape(a.shape)
         np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12, err_msg=name)

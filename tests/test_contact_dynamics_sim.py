@@ -9,14 +9,16 @@ one-sided constraint, and Lemke against projected Gauss–Seidel over the whole 
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pytest
 
 from conftest import ROOT, run_cli
-from gen.planners.hybrid import simulate_task, step
+from gen.pipeline import generate
+from gen.planners.hybrid import BlockEvaluator, SimulationError, simulate_task, step
 from gen.planners.lcp import APART, SLIP_NEG, SLIP_POS, STICK
-from gen.runtime import load_kernels
+from gen.runtime import load_kernels, planner_kernels
 
 EXAMPLE = ROOT / "examples" / "push_block.yaml"
 FOLDER = ROOT / "generated" / "push_block"
@@ -95,6 +97,58 @@ def test_a_painleve_step_stops_the_simulation_with_the_reason(k):
     assert K[0, 0] - 5.0 * abs(K[0, m]) <= 0
     assert K[0, 0] - 0.6 * abs(K[0, m]) > 0  # the spec's μ = 0.6 is fine there
     assert len(r.modes) == len(r.x) - 1 > 0
+
+
+class _SingleKernels:
+    """push_block's module with ``step_blocks`` assembled from the nine separate kernels (M⁻¹
+    by numpy's inverse of mass_matrix): the simulator's fused path against them."""
+
+    def __init__(self, k):
+        self._k = k
+
+    def __getattr__(self, name):
+        return getattr(self._k, name)
+
+    def step_blocks(self, x, p):
+        k = self._k
+        parts = [np.linalg.inv(k.mass_matrix(x, p)), k.bias(x, p), k.contact_jacobian(x, p), k.jdot_nu(x, p),
+                 k.gaps(x, p), k.face_coordinates(x, p), k.hand(x, p), k.hand_jacobian(x, p), k.arm_gravity(x, p)]
+        return np.concatenate([np.ravel(a) for a in parts])
+
+
+def test_the_fused_kernel_simulates_the_run_of_the_single_kernels(k, run):
+    single = simulate_task(_SingleKernels(k))
+    assert single.modes == run.modes and single.phase == run.phase and single.events == run.events
+    np.testing.assert_allclose(single.x, run.x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(single.F, run.F, rtol=0, atol=1e-9)
+
+
+def test_a_state_where_the_model_is_not_finite_is_reported(k):
+    p = np.array(list(k.PARAMS.values()))
+    x = np.array([0.5, -1.0, 1.2, 0.168, np.nan, 0.0, 0.0, 0.0])
+    with pytest.raises(SimulationError, match="not finite"):
+        step(k, x, np.zeros(2), p)
+
+
+@pytest.mark.slow
+def test_compiled_kernels_simulate_the_same_run_bound_to_one_point(tmp_path, monkeypatch, run):
+    """The C module's step_blocks through ``k.point`` (a ctypes call a step): the same run."""
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.fail("this test builds the C kernels with gcc, which is not on PATH")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", gcc)
+    folder = tmp_path / "push_block"
+    folder.mkdir()
+    for name, text in generate(EXAMPLE, backends=("numpy", "c")).files.items():
+        (folder / name).write_text(text, encoding="utf-8")
+    choice = planner_kernels(folder, "c")
+    assert choice.backend == "c"
+    blocks = BlockEvaluator(choice.module, None)
+    assert blocks._bound is not None  # the bound single-point path, not the numpy fallback
+    c = simulate_task(choice.module)
+    assert c.modes == run.modes
+    np.testing.assert_allclose(c.x, run.x, rtol=0, atol=1e-12)
 
 
 @pytest.mark.slow

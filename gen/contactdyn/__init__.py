@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from .kernels import contact_module
+from .kernels import contact_module, step_block_layout
 from .model import ContactModel, contact_model
 
 __all__ = ["ContactModel", "build_module", "contact_model", "contact_module"]
@@ -43,6 +43,7 @@ def build_module(spec, progress=None, force=False):
         "TAU_MIN": arm.tau_min if arm else (),
         "TAU_MAX": arm.tau_max if arm else (),
         "TASK": dataclasses.asdict(problem.task) if problem.task else None,
+        "STEP_BLOCKS": tuple((name, shape) for name, shape, _ in step_block_layout(model)),
     }
     description = spec.description or (f"Contact dynamics: {len(model.contacts)} contacts "
                                        f"({', '.join(model.contacts)}), {model.N} generalised coordinates")

@@ -14,13 +14,19 @@ only with an arm), ``F`` (auxiliary: contact forces ``(F_n1…F_nm, F_t1…F_tm)
 - ``gaps(x, p)`` (m): signed normal distances; ``face_coordinates(x, p)`` (m)
 - with an arm: ``hand(x, p)`` (tip x, y, ẋ, ẏ), ``hand_jacobian(x, p)`` (2, n),
   ``arm_gravity(x, p)`` G(q) (n)
+- ``step_blocks(x, p)``: everything one time step needs at one state, in one call (the
+  simulator's kernel: one evaluation per step instead of nine), flat, in the order of the
+  module constant ``STEP_BLOCKS`` (name, shape): M⁻¹ (N, N), h (N), J (2m, N), J̇ν (2m),
+  gaps (m), face coordinates (m), then with an arm hand (4), hand Jacobian (2, n), G(q) (n);
+  matrices row-major. K, b and ν⁺ follow from them by three small products (gen.planners.hybrid)
 
 Module constants: ``CONTACTS`` (names; the spec's contacts, then the joint limits),
 ``CONTACT_KINDS`` (``hand_on_face``, ``body_on_ground``, ``joint_limit``), ``MU`` (the μ
 parameter names; None for a joint limit),
 ``FACE_LENGTH`` (per contact; 0: unbounded), ``N_ARM``, ``BODY_STATE`` (the body's
 coordinates), ``DT`` (the Δt parameter's name), ``Q_MIN``/``Q_MAX``/``TAU_MIN``/``TAU_MAX``
-(None: no limit), ``TASK`` (the spec's task as a dict, or None).
+(None: no limit), ``TASK`` (the spec's task as a dict, or None), ``STEP_BLOCKS`` (the layout of
+``step_blocks``: (name, shape) per block).
 """
 
 from __future__ import annotations
@@ -29,6 +35,29 @@ import sympy
 
 from ..ir import AUXILIARY, INPUT, STATE, Argument, Kernel, KernelModule, ModuleMetadata, column, parameter_argument
 from .model import ContactModel
+
+
+def step_block_layout(model: ContactModel) -> tuple:
+    """``(name, shape, ContactModel attribute)`` of each block of ``step_blocks``, in order."""
+    n, N, m = model.n_arm, model.N, model.m
+    blocks = [("Minv", (N, N), "Minv"), ("h", (N,), "h"), ("J", (2 * m, N), "J"), ("Jdot_nu", (2 * m,), "Jdot_nu"),
+              ("gaps", (m,), "gaps"), ("face", (m,), "face")]
+    if n:
+        blocks += [("hand", (4,), "hand"), ("hand_jacobian", (2, n), "hand_jacobian"),
+                   ("arm_gravity", (n,), "arm_gravity")]
+    return tuple(blocks)
+
+
+def _size(shape) -> int:
+    size = 1
+    for d in shape:
+        size *= d
+    return size
+
+
+def _entries(matrix) -> list:
+    """A matrix's entries, row-major."""
+    return [matrix[i, j] for i in range(matrix.rows) for j in range(matrix.cols)]
 
 
 def contact_module(name: str, model: ContactModel, spec_hash: str, description: str, constants: dict) -> KernelModule:
@@ -101,6 +130,14 @@ def contact_module(name: str, model: ContactModel, spec_hash: str, description: 
             Kernel("arm_gravity", (x, p), column(model.arm_gravity), (n,), "g_q",
                    f"The arm's gravity torques G(q). Shape (..., {n})."),
         ]
+    blocks = step_block_layout(model)
+    entries = sum((_entries(getattr(model, attr)) for _, _, attr in blocks), [])
+    size = sum(_size(shape) for _, shape, _ in blocks)
+    kernels.append(Kernel(
+        "step_blocks", (x, p), column(entries), (size,), "blocks",
+        "Everything one time step needs at one state, flat in STEP_BLOCKS order ("
+        + ", ".join(f"{name} {shape}" for name, shape, _ in blocks) + f"; matrices row-major). Shape (..., {size}).",
+        defs))
     return KernelModule(
         name=name,
         description=description,

@@ -59,22 +59,88 @@ def active_contacts(k, x, p) -> np.ndarray:
     return (length <= 0) | ((s >= 0) & (s <= length))
 
 
+class StateBlocks:
+    """The module's ``step_blocks`` at one state, split by ``STEP_BLOCKS`` (views of one flat
+    array): attributes ``Minv`` (N, N), ``h`` (N), ``J`` (2m, N), ``Jdot_nu`` (2m), ``gaps`` (m),
+    ``face`` (m) and, with an arm, ``hand`` (4), ``hand_jacobian`` (2, n), ``arm_gravity`` (n)."""
+
+    def __init__(self, flat, layout):
+        for name, start, stop, shape in layout:
+            setattr(self, name, flat[start:stop].reshape(shape))
+
+
+class BlockEvaluator:
+    """``step_blocks`` of module ``k`` at parameters ``p`` (P,), one state at a time, the last
+    state's blocks kept (the controller and the step ask for the same state); also the
+    per-module constants a step needs (``mu`` (m,), ``dt``, ``on_face``).
+
+    A simulation evaluates one state per step, where a vectorised numpy kernel costs its
+    per-call overhead and a compiled one its ctypes call: one fused kernel a step instead
+    of nine, bound once to its buffers (``k.point``) when the module is compiled."""
+
+    def __init__(self, k, p):
+        if not hasattr(k, "step_blocks"):
+            raise ValueError("the kernels have no step_blocks: regenerate the folder with `nhgen generate`")
+        self.p = p = _params(k, p)
+        layout, start = [], 0
+        for name, shape in k.STEP_BLOCKS:
+            size = int(np.prod(shape, dtype=int))
+            layout.append((name, start, start + size, tuple(shape)))
+            start += size
+        self.layout = tuple(layout)
+        self.mu = mu_of(k, p)
+        self.dt = float(p[list(k.PARAMS).index(k.DT)])
+        self._length = np.asarray(k.FACE_LENGTH, float)
+        self._bound = None
+        compiled = getattr(k, "compiled", None)
+        if callable(getattr(k, "point", None)) and callable(compiled) and compiled():
+            self._bound = k.point("step_blocks", p)
+        self._kernel = k.step_blocks
+        self._key, self._value = None, None
+
+    def on_face(self, s) -> np.ndarray:
+        """Which contacts' points lie on their face, given the face coordinates ``s`` (m,)."""
+        return (self._length <= 0) | ((s >= 0) & (s <= self._length))
+
+    def at(self, x) -> StateBlocks:
+        """The blocks at state ``x`` (2N,); a non-finite entry raises :class:`SimulationError`."""
+        key = x.tobytes()
+        if key != self._key:
+            if self._bound is not None:
+                self._bound.inputs[0][...] = x
+                self._bound.run()
+                flat = self._bound.out.copy()
+            else:
+                flat = np.asarray(self._kernel(x, self.p), float)
+            if not np.isfinite(flat).all():
+                raise SimulationError(f"the contact model is not finite at x = {x.tolist()}")
+            self._key, self._value = key, StateBlocks(flat, self.layout)
+        return self._value
+
+
 CONTACT_MARGIN = 1e-6  # [m or rad]: a gap this small counts as touching
 
 
-def step(k, x, tau, p=None, method: str = "lemke") -> tuple[np.ndarray, StepReport]:
-    """One time step from state ``x`` (2N,) under torques ``tau`` (n,; ignored without an arm)."""
-    p = _params(k, p)
+def step(k, x, tau, p=None, method: str = "lemke", blocks: BlockEvaluator | None = None) -> tuple[np.ndarray, StepReport]:
+    """One time step from state ``x`` (2N,) under torques ``tau`` (n,; ignored without an arm).
+
+    ``blocks``: a :class:`BlockEvaluator` of ``k`` at the same ``p`` to reuse (a simulation
+    makes one); K = J M⁻¹ Jᵀ Δt, b = J ν + (J M⁻¹ (τ̄ − h) + J̇ν) Δt and
+    ν⁺ = ν + Δt M⁻¹ (τ̄ − h + Jᵀ F) are formed here from the state's blocks."""
+    blocks = blocks or BlockEvaluator(k, p)
     x = np.asarray(x, float)
     m = len(k.CONTACTS)
     N = x.shape[0] // 2
-    dt = p[list(k.PARAMS).index(k.DT)]
-    with_u = (x, np.asarray(tau, float)) if k.N_ARM else (x,)
-    K = k.step_matrix(x, p)
-    b = k.step_vector(*with_u, p)
-    candidates = active_contacts(k, x, p)
-    gaps = k.gaps(x, p)
-    mu = mu_of(k, p)
+    dt, mu = blocks.dt, blocks.mu
+    at = blocks.at(x)
+    J, Minv = at.J, at.Minv
+    force = -at.h.copy()
+    force[:k.N_ARM] += np.asarray(tau, float) if k.N_ARM else 0.0
+    JM = J @ Minv
+    K = (JM @ J.T) * dt
+    b = J @ x[N:] + (JM @ force + at.Jdot_nu) * dt
+    candidates = blocks.on_face(at.face)
+    gaps = at.gaps
     # Solve on the contacts that touch or would close without forces, then add any other
     # candidate the forces would drive through (gap + Δt v_n < 0) and solve again: the final
     # answer is complementary for every candidate, with a smaller LCP in the usual case.
@@ -96,7 +162,7 @@ def step(k, x, tau, p=None, method: str = "lemke") -> tuple[np.ndarray, StepRepo
     modes = [APART] * m
     for j, i in enumerate(idx):
         modes[i] = solution.modes[j]
-    nu = k.velocity_update(*with_u, F, p)
+    nu = x[N:] + dt * (Minv @ (force + J.T @ F))
     x_next = np.concatenate([x[:N] + dt * nu, nu])
     return x_next, StepReport(F, tuple(modes), tuple(bool(a) for a in candidates), solution.iterations,
                               solution.residual)
@@ -186,33 +252,34 @@ class PushController:
     the body: ``−press`` along the face normal) set per phase (``approach``, ``drag``:
     the body follows the hand, ``slide``: the hand moves over the body, ``hold``)."""
 
-    def __init__(self, k, p, task):
+    def __init__(self, k, p, task, blocks: BlockEvaluator | None = None):
         self.k, self.p, self.task = k, p, task
+        self.blocks = blocks or BlockEvaluator(k, p)
         self.contact = list(k.CONTACTS).index(task["contact"])
         self.tau_min = np.array([-np.inf if v is None else v for v in k.TAU_MIN])
         self.tau_max = np.array([np.inf if v is None else v for v in k.TAU_MAX])
         self.saturated = 0
 
     def torque(self, x, p_d, press):
-        k, p = self.k, self.p
-        hand = k.hand(x, p)
-        Jq = k.hand_jacobian(x, p)
+        at = self.blocks.at(x)
+        hand = at.hand
         F_d = np.array([0.0, -press])
         f = self.task["kp"] * (p_d - hand[:2]) - self.task["kd"] * hand[2:] + F_d
-        tau = Jq.T @ f + k.arm_gravity(x, p)
+        tau = at.hand_jacobian.T @ f + at.arm_gravity
         clipped = np.clip(tau, self.tau_min, self.tau_max)
         self.saturated += bool((clipped != tau).any())
         return clipped
 
 
-def _face_point(k, x, p, contact, l):
+def _face_point(k, at: StateBlocks, contact, l):
     """The point of ``contact``'s face at face coordinate ``l`` (a box's top face: ``(x_o − w/2 + l,
-    y_o + h/2)``), from the hand's position and face coordinate (the face is straight)."""
-    hand = k.hand(x, p)[:2]
-    s = k.face_coordinates(x, p)[contact]
-    gap = k.gaps(x, p)[contact]
+    y_o + h/2)``), from the hand's position and face coordinate (the face is straight), given
+    the state's blocks ``at``."""
+    hand = at.hand[:2]
+    s = at.face[contact]
+    gap = at.gaps[contact]
     # s and gap are the hand's coordinates in the face frame (t, n); the face is axis-aligned.
-    J = k.contact_jacobian(x, p)
+    J = at.J
     m = len(k.CONTACTS)
     n = k.N_ARM
     # the body part of the contact rows: −n and −t (the body's velocity enters with a minus)
@@ -234,7 +301,8 @@ def simulate_task(k, p=None, method: str = "lemke", task=None, tol: float = 0.00
     dt = p[names.index(k.DT)]
     x = np.array(list(task["arm"][: k.N_ARM]) + list(task["body"][: len(task["body"]) // 2])
                  + list(task["arm"][k.N_ARM:]) + list(task["body"][len(task["body"]) // 2:]), float)
-    ctrl = PushController(k, p, task)
+    blocks = BlockEvaluator(k, p)
+    ctrl = PushController(k, p, task, blocks)
     c = ctrl.contact
     goal = np.array(task["goal"], float)
     n, m = k.N_ARM, len(k.CONTACTS)
@@ -246,7 +314,9 @@ def simulate_task(k, p=None, method: str = "lemke", task=None, tol: float = 0.00
     settle = int(round(0.3 / dt))
 
     def xl(state):
-        return np.array([state[body_x], k.face_coordinates(state, p)[c]])
+        return np.array([state[body_x], blocks.at(state).face[c]])
+
+    xls = [xl(x)]
 
     def run(phase, start, delta, press, ramp_steps):
         nonlocal x, failure
@@ -258,12 +328,13 @@ def simulate_task(k, p=None, method: str = "lemke", task=None, tol: float = 0.00
             target = start + s * delta
             tau = ctrl.torque(x, target, press)
             try:
-                x_next, report = step(k, x, tau, p, method)
-            except LCPError as err:
+                x_next, report = step(k, x, tau, p, method, blocks)
+            except (LCPError, SimulationError) as err:
                 failure = f"step {len(taus) + 1} ({phase}): {err}"
                 return False
             x = x_next
             xs.append(x)
+            xls.append(xl(x))  # (the blocks at x are the controller's next)
             taus.append(tau)
             Fs.append(report.F)
             modes.append(report.modes)
@@ -272,8 +343,8 @@ def simulate_task(k, p=None, method: str = "lemke", task=None, tol: float = 0.00
         return True
 
     # approach: from the start pose to the face point at l, pressing lightly
-    target = _face_point(k, x, p, c, task["l"])
-    hand0 = k.hand(x, p)[:2]
+    target = _face_point(k, blocks.at(x), c, task["l"])
+    hand0 = blocks.at(x).hand[:2]
     steps = int(np.ceil(np.linalg.norm(target - hand0) / (task["speed"] * dt)))
     ok = run("approach", hand0, target - hand0, press_slide, steps)
     for _ in range(rounds if ok else 0):
@@ -281,13 +352,13 @@ def simulate_task(k, p=None, method: str = "lemke", task=None, tol: float = 0.00
         if np.all(np.abs(err) <= tol):
             break
         if abs(err[1]) > tol:  # slide first: dragging at the goal's l keeps the arm inside its joint limits
-            hand = _face_point(k, x, p, c, xl(x)[1])
+            hand = _face_point(k, blocks.at(x), c, xl(x)[1])
             steps = int(np.ceil(abs(err[1]) / (task["speed"] * dt)))
             if not run("slide", hand, np.array([err[1], 0.0]), press_slide, steps):
                 break
         err = goal - xl(x)
         if abs(err[0]) > tol:
-            hand = _face_point(k, x, p, c, xl(x)[1])
+            hand = _face_point(k, blocks.at(x), c, xl(x)[1])
             steps = int(np.ceil(abs(err[0]) / (task["speed"] * dt)))
             if not run("drag", hand, np.array([err[0], 0.0]), press_drag, steps):
                 break
@@ -303,7 +374,7 @@ def simulate_task(k, p=None, method: str = "lemke", task=None, tol: float = 0.00
     T = len(taus)
     return SimulationResult(tuple(k.CONTACTS), dt * np.arange(T + 1), X,
                             np.array(taus).reshape(T, n), np.array(Fs).reshape(T, 2 * m), modes, phases,
-                            np.array([xl(s) for s in X]), goal, events, failure,
+                            np.array(xls), goal, events, failure,
                             time.process_time() - started, method, tuple(k.CONTACT_KINDS), residuals)
 
 

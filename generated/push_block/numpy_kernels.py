@@ -15,7 +15,7 @@ import numpy as np
 STATE = ('q1', 'q2', 'x_o', 'y_o', 'qd1', 'qd2', 'xd_o', 'yd_o')
 INPUTS = ('tau1', 'tau2')
 PARAMS = {'l1': 1.0, 'm1': 1.0, 'c1': 0.5, 'I1': 0.08333333333333333, 'b1': 0.0, 'l2': 1.0, 'm2': 1.0, 'c2': 0.5, 'I2': 0.08333333333333333, 'b2': 0.0, 'g': 9.81, 'm_o': 1.0, 'w_o': 0.336, 'h_o': 0.336, 'f_x': 0.0, 'f_y': 0.0, 'mu_hand_block': 0.6, 'mu_block_floor': 0.2, 'alpha_block_floor': 0.0, 'y0_block_floor': 0.0, 'q1_min': 0.0, 'q1_max': 1.6, 'dt': 0.02}
-KERNELS = ('mass_matrix', 'bias', 'contact_jacobian', 'jn', 'jt', 'wn', 'wt', 'contact_velocity', 'jdot_nu', 'delassus', 'drift', 'step_matrix', 'step_vector', 'velocity_update', 'gaps', 'face_coordinates', 'hand', 'hand_jacobian', 'arm_gravity')
+KERNELS = ('mass_matrix', 'bias', 'contact_jacobian', 'jn', 'jt', 'wn', 'wt', 'contact_velocity', 'jdot_nu', 'delassus', 'drift', 'step_matrix', 'step_vector', 'velocity_update', 'gaps', 'face_coordinates', 'hand', 'hand_jacobian', 'arm_gravity', 'step_blocks')
 CONTACTS = ('hand_block', 'block_floor', 'q1_min', 'q1_max')
 CONTACT_KINDS = ('hand_on_face', 'body_on_ground', 'joint_limit', 'joint_limit')
 MU = ('mu_hand_block', 'mu_block_floor', None, None)
@@ -28,6 +28,7 @@ Q_MAX = (1.6, None)
 TAU_MIN = (-5.0, -20.0)
 TAU_MAX = (20.0, 5.0)
 TASK = {'arm': (1.0471975511965979, -1.5707963267948966, 0.0, 0.0), 'body': (1.44, 0.168, 0.0, 0.0), 'contact': 'hand_block', 'l': 0.109, 'goal': (0.62, 0.3362), 'press': (10.0, 1.0), 'speed': 0.2, 'kp': 400.0, 'kd': 40.0, 'max_steps': 1500}
+STEP_BLOCKS = (('Minv', (4, 4)), ('h', (4,)), ('J', (8, 4)), ('Jdot_nu', (8,)), ('gaps', (4,)), ('face', (4,)), ('hand', (4,)), ('hand_jacobian', (2, 2)), ('arm_gravity', (2,)))
 BLOCK = 4096  # points per block: keeps a kernel's temporaries in cache
 
 
@@ -1094,4 +1095,163 @@ def _arm_gravity_block(x, params):
     out = np.empty((2, x.shape[1]))
     out[0] = _t0*c1*g*m1 + _t2*(_t0*l1 + _t1)
     out[1] = _t1*_t2
+    return out
+
+
+def step_blocks(x, p=None, ):
+    """Everything one time step needs at one state, flat in STEP_BLOCKS order (Minv (4, 4), h (4,), J (8, 4), Jdot_nu (8,), gaps (4,), face (4,), hand (4,), hand_jacobian (2, 2), arm_gravity (2,); matrices row-major). Shape (..., 78).
+
+    Arguments:
+        x: state (ξ, ν), last axis (q1, q2, x_o, y_o, qd1, qd2, xd_o, yd_o).
+        p: parameters, last axis (l1, m1, c1, I1, b1, l2, m2, c2, I2, b2, g, m_o, w_o, h_o, f_x, f_y, mu_hand_block, mu_block_floor, alpha_block_floor, y0_block_floor, q1_min, q1_max, dt); None uses PARAMS' defaults.
+    """
+    x = _batch(x, 8, "x")
+    params, p_batch = _params(p)
+    return _blocked(_step_blocks_block, (78,), (x, ),
+params, p_batch)
+
+
+def _step_blocks_block(x, params):
+    """One block of step_blocks: arguments batch-last (size, B); returns the entries, shape (78, B)."""
+    q1 = x[0]
+    q2 = x[1]
+    x_o = x[2]
+    y_o = x[3]
+    qd1 = x[4]
+    qd2 = x[5]
+    l1 = params[0]
+    m1 = params[1]
+    c1 = params[2]
+    I1 = params[3]
+    b1 = params[4]
+    l2 = params[5]
+    m2 = params[6]
+    c2 = params[7]
+    I2 = params[8]
+    b2 = params[9]
+    g = params[10]
+    m_o = params[11]
+    w_o = params[12]
+    h_o = params[13]
+    f_x = params[14]
+    f_y = params[15]
+    alpha_block_floor = params[18]
+    y0_block_floor = params[19]
+    q1_min = params[20]
+    q1_max = params[21]
+    _t0 = c2*l1*m2
+    _t1 = _t0*np.cos(q2)
+    _t2 = I2 + (c2)**2*m2
+    _t4 = 1/(m_o)
+    _t5 = _t0*np.sin(q2)
+    _t6 = _t5*qd1
+    _t7 = np.cos(q1)
+    _t8 = _t7*l1
+    _t9 = q1 + q2
+    _t10 = np.cos(_t9)
+    _t11 = _t10*c2
+    _t12 = g*m2
+    _t13 = _t12*(_t11 + _t8) + _t7*c1*g*m1
+    _t14 = _t11*_t12
+    _t15 = (qd1)**2
+    _t16 = _t10*l2
+    _t17 = _t16 + _t8
+    _t18 = np.sin(alpha_block_floor)
+    _t19 = np.cos(alpha_block_floor)
+    _t20 = l1*np.sin(q1)
+    _t21 = l2*np.sin(_t9)
+    _t22 = _t20 + _t21
+    _t23 = -_t22
+    _t24 = -_t21
+    _t25 = (qd2)**2
+    _t26 = _t21*qd2
+    _t27 = 2*qd1
+    _t28 = _t16*qd2
+    _t29 = (1/2)*h_o
+    Mq_1_1 = I1 + 2*_t1 + _t2 + (c1)**2*m1 + (l1)**2*m2
+    Mq_1_2 = _t1 + _t2
+    Mq_2_2 = _t2
+    _t3 = 1/(Mq_1_1*Mq_2_2 - (Mq_1_2)**2)
+    Mqi_1_1 = Mq_2_2*_t3
+    Mqi_1_2 = -Mq_1_2*_t3
+    Mqi_2_2 = Mq_1_1*_t3
+    out = np.empty((78, x.shape[1]))
+    out[0] = Mqi_1_1
+    out[1] = Mqi_1_2
+    out[2] = 0
+    out[3] = 0
+    out[4] = Mqi_1_2
+    out[5] = Mqi_2_2
+    out[6] = 0
+    out[7] = 0
+    out[8] = 0
+    out[9] = 0
+    out[10] = _t4
+    out[11] = 0
+    out[12] = 0
+    out[13] = 0
+    out[14] = 0
+    out[15] = _t4
+    out[16] = _t13 - _t6*qd2 + b1*qd1 + qd2*(-_t5*qd2 - _t6)
+    out[17] = _t14 + _t15*_t5 + b2*qd2
+    out[18] = -f_x
+    out[19] = -f_y + g*m_o
+    out[20] = _t17
+    out[21] = _t16
+    out[22] = 0
+    out[23] = -1
+    out[24] = 0
+    out[25] = 0
+    out[26] = -_t18
+    out[27] = _t19
+    out[28] = 1
+    out[29] = 0
+    out[30] = 0
+    out[31] = 0
+    out[32] = -1
+    out[33] = 0
+    out[34] = 0
+    out[35] = 0
+    out[36] = _t23
+    out[37] = _t24
+    out[38] = -1
+    out[39] = 0
+    out[40] = 0
+    out[41] = 0
+    out[42] = _t19
+    out[43] = _t18
+    out[44] = 0
+    out[45] = 0
+    out[46] = 0
+    out[47] = 0
+    out[48] = 0
+    out[49] = 0
+    out[50] = 0
+    out[51] = 0
+    out[52] = -_t15*_t20 - _t15*_t21 - _t21*_t25 - _t26*_t27
+    out[53] = 0
+    out[54] = 0
+    out[55] = 0
+    out[56] = -_t15*_t16 - _t15*_t8 - _t16*_t25 - _t27*_t28
+    out[57] = 0
+    out[58] = 0
+    out[59] = 0
+    out[60] = _t20 - _t24 - _t29 - y_o
+    out[61] = -_t18*x_o - _t19*y0_block_floor + _t19*y_o - _t29
+    out[62] = q1 - q1_min
+    out[63] = -q1 + q1_max
+    out[64] = _t17 + (1/2)*w_o - x_o
+    out[65] = _t18*y_o + _t19*x_o
+    out[66] = q1
+    out[67] = q1
+    out[68] = _t17
+    out[69] = _t22
+    out[70] = _t23*qd1 - _t26
+    out[71] = _t17*qd1 + _t28
+    out[72] = _t23
+    out[73] = _t24
+    out[74] = _t17
+    out[75] = _t16
+    out[76] = _t13
+    out[77] = _t14
     return out
