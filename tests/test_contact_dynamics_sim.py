@@ -14,7 +14,7 @@ import shutil
 import numpy as np
 import pytest
 
-from conftest import ROOT, run_cli
+from conftest import ROOT, run_cli, subprocess_env
 from gen.pipeline import generate
 from gen.planners.hybrid import BlockEvaluator, SimulationError, simulate_task, step
 from gen.planners.lcp import APART, SLIP_NEG, SLIP_POS, STICK
@@ -173,3 +173,47 @@ def test_simulate_cli(tmp_path):
     r = run_cli("simulate", sticky, "-q", "-o", tmp_path / "gen", "--out", tmp_path / "z.json")
     assert r.returncode == 1 and "painleve" in r.stderr and "Painlevé-type" in r.stderr
     assert json.loads((tmp_path / "z.json").read_text())["failure"].startswith("step 16")
+
+
+def test_saved_figures_carry_no_version_or_date_stamps(tmp_path):
+    """gen.planners.figures.save_figure: two saves of the same figure are the same bytes, in
+    each format matplotlib would otherwise stamp, and name neither matplotlib's version nor
+    today's date."""
+    import datetime
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gen.planners.figures import save_figure
+
+    stamps = (matplotlib.__version__.encode(), datetime.date.today().isoformat().encode(),
+              datetime.date.today().strftime("%Y%m%d").encode())
+    for suffix in (".png", ".pdf", ".svg"):
+        written = []
+        for i in range(2):
+            fig, ax = plt.subplots()
+            ax.plot([0, 1, 2], [1, 0, 1], label="a")
+            ax.legend()
+            save_figure(fig, tmp_path / f"f{i}{suffix}")
+            plt.close(fig)
+            written.append((tmp_path / f"f{i}{suffix}").read_bytes())
+        assert written[0] == written[1], suffix
+        assert not any(stamp in written[0] for stamp in stamps), suffix
+
+
+@pytest.mark.slow
+def test_simulate_plot_is_the_same_bytes_under_two_hash_seeds(tmp_path):
+    """The README's figure is rewritten byte for byte: `nhgen simulate --plot` under two
+    PYTHONHASHSEEDs, a modest PNG at dpi 100 (1100 × 420 pixels)."""
+    written = []
+    for seed in ("0", "1"):
+        plot = tmp_path / f"push{seed}.png"
+        r = run_cli("simulate", EXAMPLE, "-q", "--out", tmp_path / f"push{seed}.json", "--plot", plot,
+                    env=subprocess_env(PYTHONHASHSEED=seed))
+        assert r.returncode == 0, r.stderr
+        written.append(plot.read_bytes())
+    assert written[0] == written[1]
+    assert 10_000 < len(written[0]) < 200_000
+    assert written[0][16:24] == (1100).to_bytes(4, "big") + (420).to_bytes(4, "big")  # IHDR width, height

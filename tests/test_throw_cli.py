@@ -7,7 +7,7 @@ import shutil
 
 import pytest
 
-from conftest import ROOT, run_cli
+from conftest import ROOT, run_cli, subprocess_env
 from gen.spec import SpecError, load_spec
 
 EXAMPLE = ROOT / "examples" / "throw_ball.yaml"
@@ -104,6 +104,20 @@ def test_throw_is_deterministic_and_quiet_changes_only_stderr(run, tmp_path):
     a, b = json.loads((out / "t.json").read_text()), json.loads((tmp_path / "t.json").read_text())
     a.pop("timings"), b.pop("timings")
     assert a == b
+
+
+def test_throw_plot_is_the_same_bytes_under_another_hash_seed(run, tmp_path):
+    """The README's figure is rewritten byte for byte: the fixture's plot against one written
+    under PYTHONHASHSEED=1 (and =0), a modest PNG at dpi 100 (1500 × 480 pixels)."""
+    result, out = run
+    first = (out / "t.png").read_bytes()
+    for seed in ("0", "1"):
+        again = run_cli("throw", EXAMPLE, "--trials", "40", "--seed", "2", "--out", tmp_path / "t.json",
+                        "--plot", tmp_path / "t.png", "-q", env=subprocess_env(PYTHONHASHSEED=seed))
+        assert again.returncode == 0, again.stderr
+        assert (tmp_path / "t.png").read_bytes() == first
+    assert 10_000 < len(first) < 200_000
+    assert first[16:24] == (1500).to_bytes(4, "big") + (480).to_bytes(4, "big")  # IHDR width, height
 
 
 def test_throw_refuses_other_kinds_and_bad_options(tmp_path):

@@ -1,19 +1,26 @@
-"""Hybrid time-stepping on generated contact-dynamics kernels (seed 003 §4–5; numpy only).
+"""Hybrid time-stepping on generated contact-dynamics kernels (seed 003 §4–5).
 
     from gen.runtime import load_kernels
     from gen.planners.hybrid import step, simulate_task
-    k = load_kernels("generated/push_block")
+    k = load_kernels("generated/push_block")    # or planner_kernels(folder, "c").module
     x1, report = step(k, x0, tau, p)             # one Euler step through the friction LCP
     result = simulate_task(k)                    # the spec's task: PD law with a desired force
+
+Per state the simulator makes one kernel call, ``step_blocks`` (M⁻¹, h, J, J̇ν, gaps, face
+coordinates, hand kinematics; :class:`BlockEvaluator`, bound once to its buffers through
+``k.point`` on a compiled module), and forms ``K = J M⁻¹ Jᵀ Δt``, ``b = J ν + (J M⁻¹ (τ̄ − h)
++ J̇ν) Δt`` and ``ν⁺`` from them: along one trajectory a kernel's per-call cost, not its
+arithmetic, is what a step pays.
 
 One step (eq. (49) with Stewart–Trinkle's gap term): the contacts whose point lies on its face
 (``0 ≤ s ≤ FACE_LENGTH``; ground contacts and joint limits always) are the candidates; the
 LCP is solved on a set S of them (those touching or closing, grown until no other candidate
 would be crossed), on ``K_SS`` and ``b_S + (gap_S/Δt, 0)`` (so ``gap + Δt v_n(t+Δt) ≥ 0``: a contact at a distance
-closes exactly when it would be crossed), then ``ν⁺ = velocity_update(x, τ, F)`` and
+closes exactly when it would be crossed), then ``ν⁺ = ν + Δt M⁻¹ (τ̄ − h + Jᵀ F)`` and
 ``ξ⁺ = ξ + Δt ν⁺`` (semi-implicit Euler). Every step reports the mode of every contact
 (``stick``, ``slip+``, ``slip-``, ``apart``; inactive contacts are ``apart``); a solver
-failure raises :class:`SimulationError` naming the step and the reason.
+failure raises :class:`gen.planners.lcp.LCPError` naming the reason, a state where the model
+is not finite :class:`SimulationError`; :func:`simulate_task` stops there and says which step.
 """
 
 from __future__ import annotations
@@ -27,7 +34,7 @@ from .lcp import APART, LCPError, solve_contacts
 
 
 class SimulationError(RuntimeError):
-    """A step whose contact problem has no answer (the LCP's status and reason, the step)."""
+    """A step that cannot be taken: the contact model is not finite at its state."""
 
 
 @dataclass(frozen=True)
@@ -390,6 +397,8 @@ def plot_simulation(result: SimulationResult, path, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .figures import save_figure
+
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
     seen = {}
     palette = iter(["tab:purple", "tab:brown", "tab:pink", "tab:olive", "black"])
@@ -414,5 +423,5 @@ def plot_simulation(result: SimulationResult, path, title: str) -> None:
     bx.set_ylabel("contact force [N]")
     bx.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)

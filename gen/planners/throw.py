@@ -487,6 +487,8 @@ def plot_throw(k, runs, path, title: str, p=None) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .figures import save_figure
+
     c = k.THROW
     nominal = runs["nominal"]
     r = nominal.rolled
@@ -553,5 +555,5 @@ def plot_throw(k, runs, path, title: str, p=None) -> None:
     else:
         ax.axis("off")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
