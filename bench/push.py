@@ -1,20 +1,23 @@
 """Simulated steps per second of the push_block task: `python bench/push.py [--repeats K]`.
 
-Both methods run the same simulator (gen.planners.hybrid.simulate_task: the same PD law, the
-same active-set logic, the same LCP solver) on the same model, examples/push_block.yaml;
-they differ only in where the per-step quantities come from:
+All methods run the same simulator (gen.planners.hybrid.simulate_task: the same PD law, the
+same active-set logic, the same LCP solver, K, b and ν⁺ formed by the same small products)
+on the same model, examples/push_block.yaml; they differ only in where the per-state blocks
+(``step_blocks``: M⁻¹, h, J, J̇ν, gaps, face coordinates, hand kinematics) come from:
 
-- (a) ``generated``: the committed numpy kernels of generated/push_block (step_matrix,
-  step_vector, velocity_update, gaps, face_coordinates, hand, hand_jacobian, arm_gravity);
+- (a) ``generated``: the committed numpy kernels of generated/push_block, one fused
+  ``step_blocks`` call per state;
+- (a') the same numpy module's nine separate kernels per state (mass_matrix inverted by
+  numpy, bias, contact_jacobian, jdot_nu, gaps, face_coordinates, hand, hand_jacobian,
+  arm_gravity): what one call a step saves;
 - (c) ``compiled C``: the same spec generated with ``--backend numpy,casadi,c`` into a
-  temporary folder and loaded through gen.runtime.planner_kernels (ctypes; skipped, and said
-  so, when no C compiler builds it);
-- (b) ``lambdify`` baseline: ``sympy.lambdify(..., cse=True)`` of the same M, h, J, J̇ν,
-  gaps, face coordinates and hand kinematics (gen.contactdyn.contact_model of the same spec),
-  evaluated once per state (cached), with K = J M⁻¹ Jᵀ Δt, b = J ν + (J M⁻¹ (τ̄ − h) + J̇ν) Δt
-  and ν⁺ = ν + Δt M⁻¹ (τ̄ − h + Jᵀ F) by ``numpy.linalg.solve`` each step.
+  temporary folder and loaded through gen.runtime.planner_kernels (ctypes, ``step_blocks``
+  bound to one point through ``k.point``; skipped, and said so, when no C compiler builds it);
+- (b) ``lambdify`` baseline: ``sympy.lambdify(..., cse=True)`` of the same 78 entries
+  (gen.contactdyn.contact_model of the same spec, M⁻¹'s named entries substituted),
+  evaluated on the state's floats, once per state.
 
-The two trajectories are compared first (max |Δx| over every step must be < 1e-9; the modes
+The trajectories are compared first (max |Δx| over every step must be < 1e-9; the modes
 must be equal), then each method is timed as the best of ``--repeats`` whole runs (CPU time of
 this process). The LCP solver's share is timed separately (the recorded per-step K, b re-solved).
 """
@@ -48,63 +51,44 @@ FOLDER = ROOT / "generated" / "push_block"
 
 
 class LambdifyKernels:
-    """The kernel functions simulate_task calls, from per-entry lambdified sympy (cse=True)."""
+    """``step_blocks`` (and the constants simulate_task reads) from one lambdified sympy
+    list of the blocks' entries (cse=True), in the generated module's STEP_BLOCKS order."""
 
     def __init__(self, model, generated):
         for name in ("PARAMS", "CONTACTS", "CONTACT_KINDS", "MU", "FACE_LENGTH", "N_ARM", "DT", "Q_MIN", "Q_MAX",
-                     "TAU_MIN", "TAU_MAX", "TASK"):
+                     "TAU_MIN", "TAU_MAX", "TASK", "STEP_BLOCKS"):
             setattr(self, name, getattr(generated, name))
-        defs = dict(model.definitions)
-        M = model.M.xreplace({s: e for s, e in defs.items() if s.name.startswith("Mq_")})
+        Minv = model.Minv
+        for s, e in reversed(model.definitions):  # Mqi_* in terms of Mq_*, then Mq_* in terms of q
+            Minv = Minv.xreplace({s: e})
+        blocks = {"Minv": Minv, "h": model.h, "J": model.J, "Jdot_nu": model.Jdot_nu, "gaps": model.gaps,
+                  "face": model.face, "hand": model.hand, "hand_jacobian": model.hand_jacobian,
+                  "arm_gravity": model.arm_gravity}
+        entries = []
+        for name, shape in self.STEP_BLOCKS:
+            matrix = blocks[name]
+            entries += [matrix[i, j] for i in range(matrix.rows) for j in range(matrix.cols)]
         args = list(model.xi) + list(model.nu) + list(model.params)
-        self.N, self.n = model.N, model.n_arm
-        exprs = [M, model.h, model.J, model.Jdot_nu, model.gaps, model.face, model.hand, model.hand_jacobian,
-                 model.arm_gravity]
-        self._f = sympy.lambdify(args, exprs, modules="numpy", cse=True)
-        self._dt_index = list(model.params).index(model.dt)
-        self._key = None
+        self._f = sympy.lambdify(args, entries, modules="numpy", cse=True)
 
-    def _eval(self, x, p):
-        key = (x.tobytes(), p.tobytes())
-        if key != self._key:
-            M, h, J, Jd, gaps, face, hand, Jq, G = self._f(*x, *p)
-            self._values = (np.array(M, float), np.array(h, float).ravel(), np.array(J, float),
-                            np.array(Jd, float).ravel(), np.array(gaps, float).ravel(), np.array(face, float).ravel(),
-                            np.array(hand, float).ravel(), np.array(Jq, float), np.array(G, float).ravel())
-            self._key = key
-        return self._values
+    def step_blocks(self, x, p):
+        return np.array(self._f(*x.tolist(), *p.tolist()), float)
 
-    def step_matrix(self, x, p):
-        M, _, J, *_ = self._eval(x, p)
-        return J @ np.linalg.solve(M, J.T) * p[self._dt_index]
 
-    def step_vector(self, x, u, p):
-        M, h, J, Jd, *_ = self._eval(x, p)
-        force = np.concatenate([u, np.zeros(self.N - self.n)]) - h
-        return J @ x[self.N:] + (J @ np.linalg.solve(M, force) + Jd) * p[self._dt_index]
+class SingleKernels:
+    """A generated numpy module with ``step_blocks`` assembled from its nine separate kernels."""
 
-    def velocity_update(self, x, u, F, p):
-        M, h, J, *_ = self._eval(x, p)
-        force = np.concatenate([u, np.zeros(self.N - self.n)]) - h + J.T @ F
-        return x[self.N:] + p[self._dt_index] * np.linalg.solve(M, force)
+    def __init__(self, k):
+        self._k = k
 
-    def gaps(self, x, p):
-        return self._eval(x, p)[4]
+    def __getattr__(self, name):
+        return getattr(self._k, name)
 
-    def face_coordinates(self, x, p):
-        return self._eval(x, p)[5]
-
-    def contact_jacobian(self, x, p):
-        return self._eval(x, p)[2]
-
-    def hand(self, x, p):
-        return self._eval(x, p)[6]
-
-    def hand_jacobian(self, x, p):
-        return self._eval(x, p)[7]
-
-    def arm_gravity(self, x, p):
-        return self._eval(x, p)[8]
+    def step_blocks(self, x, p):
+        k = self._k
+        parts = [np.linalg.inv(k.mass_matrix(x, p)), k.bias(x, p), k.contact_jacobian(x, p), k.jdot_nu(x, p),
+                 k.gaps(x, p), k.face_coordinates(x, p), k.hand(x, p), k.hand_jacobian(x, p), k.arm_gravity(x, p)]
+        return np.concatenate([np.ravel(a) for a in parts])
 
 
 def best_of(fn, repeats):
@@ -126,8 +110,10 @@ def main(argv=None):
     start = time.process_time()
     baseline = LambdifyKernels(contact_model(load_spec(EXAMPLE).contact), k)
     setup = time.process_time() - start
+    single = SingleKernels(k)
     a = simulate_task(k, method=args.method)
     b = simulate_task(baseline, method=args.method)
+    a1 = simulate_task(single, method=args.method)
     compiled, why = None, ""
     with tempfile.TemporaryDirectory() as tmp:
         try:
@@ -146,13 +132,17 @@ def main(argv=None):
                 why, compiled = f"INVALID: compiled trajectory differs (max |Δx| = {diff_c:.3g})", None
             else:
                 t_c, _ = best_of(lambda: simulate_task(compiled, method=args.method), args.repeats)
-    diff = float(np.max(np.abs(a.x - b.x))) if a.x.shape == b.x.shape else float("inf")
-    if diff > 1e-9 or a.modes != b.modes:
-        print(f"INVALID: the two trajectories differ (max |Δx| = {diff:.3g}, modes equal: {a.modes == b.modes})")
-        return 1
+    for name, other in (("lambdify", b), ("nine-kernel", a1)):
+        diff = float(np.max(np.abs(a.x - other.x))) if a.x.shape == other.x.shape else float("inf")
+        if diff > 1e-9 or a.modes != other.modes:
+            print(f"INVALID: the {name} trajectory differs (max |Δx| = {diff:.3g}, modes equal: "
+                  f"{a.modes == other.modes})")
+            return 1
+    diff = float(np.max(np.abs(a.x - b.x)))
     steps = len(a.modes)
     t_gen, _ = best_of(lambda: simulate_task(k, method=args.method), args.repeats)
     t_lam, _ = best_of(lambda: simulate_task(baseline, method=args.method), args.repeats)
+    t_single, _ = best_of(lambda: simulate_task(single, method=args.method), args.repeats)
     # the solver's share: the LCPs of one run, recorded, then solved again on their own
     problems = []
 
@@ -171,6 +161,7 @@ def main(argv=None):
     print(f"push_block, {steps} steps of {k.PARAMS['dt']:g} s, LCP solver {args.method}; trajectories agree "
           f"(max |Δx| = {diff:.2g}); best of {args.repeats} runs, CPU time")
     print(f"  (a) generated numpy kernels : {t_gen:.3f} s  {steps / t_gen:8.0f} steps/s")
+    print(f"  (a') numpy, nine kernels    : {t_single:.3f} s  {steps / t_single:8.0f} steps/s")
     print(f"  (b) lambdify(cse=True)      : {t_lam:.3f} s  {steps / t_lam:8.0f} steps/s  "
           f"(+ {setup:.2f} s to derive and lambdify)")
     if compiled is not None:
@@ -178,6 +169,7 @@ def main(argv=None):
     else:
         print(f"  (c) generated compiled C    : not measured ({why})")
     print(f"  ratio (a)/(b) steps/s       : {t_lam / t_gen:.2f}x")
+    print(f"  ratio (a')/(b) steps/s      : {t_lam / t_single:.2f}x")
     if compiled is not None:
         print(f"  ratio (c)/(b) steps/s       : {t_lam / t_c:.2f}x")
     print(f"  LCP solves alone            : {t_lcp:.3f} s  ({100 * t_lcp / t_gen:.0f}% of (a); {len(problems)} LCPs "
