@@ -108,6 +108,19 @@ def test_fingertip_and_opening_events(k):
     assert T.roll(outward, [0.2], y0, 5.0, finger_length=L).cause == ("at opening",)
 
 
+def test_one_throw_at_a_time_is_the_batched_throw(k):
+    """One throw per call (the kernel's one-point path) against the same throws integrated
+    together: the same causes and hits, release times within the integrators' tolerance."""
+    opens = k.THROW["open"] + np.array([-0.02, -0.004, 0.0, 0.003, 0.03])
+    batch = T.throws(k, opens)
+    for i, t in enumerate(opens):
+        one = T.throws(k, [t])
+        assert one.rolled.cause[0] == batch.rolled.cause[i]
+        assert bool(one.hit[0]) == bool(batch.hit[i])
+        assert abs(one.rolled.t_release[0] - batch.rolled.t_release[i]) < 1e-10
+        np.testing.assert_allclose(one.flight.position[0], batch.flight.position[i], rtol=0, atol=1e-8)
+
+
 def test_free_flight_is_ballistic():
     rng = np.random.default_rng(3)
     n = 20

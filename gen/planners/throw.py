@@ -46,8 +46,16 @@ class RollingModel:
 
 
 def kernel_model(k, p=None) -> RollingModel:
-    """The rolling model of a generated throw module along its arm motion."""
-    return RollingModel(lambda t, x: k.rhs(t, x, p), lambda t, x: k.contact_forces(t, x, p)[..., 2])
+    """The rolling model of a generated throw module along its arm motion. One throw's
+    right-hand side (``x`` (1, 2)) goes through the kernel's one-point path (on a compiled
+    module its bound C call), which skips the batching a batch of one would pay for."""
+
+    def rhs(t, x):
+        if x.shape == (1, 2) and np.shape(t) == (1, 1):
+            return k.rhs(t[0], x[0], p)[None]
+        return k.rhs(t, x, p)
+
+    return RollingModel(rhs, lambda t, x: k.contact_forces(t, x, p)[..., 2])
 
 
 def fixed_hand_model(k, hand, p=None) -> RollingModel:
