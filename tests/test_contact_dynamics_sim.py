@@ -9,14 +9,16 @@ one-sided constraint, and Lemke against projected Gauss–Seidel over the whole 
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pytest
 
-from conftest import ROOT, run_cli
-from gen.planners.hybrid import simulate_task, step
+from conftest import ROOT, run_cli, subprocess_env
+from gen.pipeline import generate
+from gen.planners.hybrid import BlockEvaluator, SimulationError, simulate_task, step
 from gen.planners.lcp import APART, SLIP_NEG, SLIP_POS, STICK
-from gen.runtime import load_kernels
+from gen.runtime import load_kernels, planner_kernels
 
 EXAMPLE = ROOT / "examples" / "push_block.yaml"
 FOLDER = ROOT / "generated" / "push_block"
@@ -97,6 +99,58 @@ def test_a_painleve_step_stops_the_simulation_with_the_reason(k):
     assert len(r.modes) == len(r.x) - 1 > 0
 
 
+class _SingleKernels:
+    """push_block's module with ``step_blocks`` assembled from the nine separate kernels (M⁻¹
+    by numpy's inverse of mass_matrix): the simulator's fused path against them."""
+
+    def __init__(self, k):
+        self._k = k
+
+    def __getattr__(self, name):
+        return getattr(self._k, name)
+
+    def step_blocks(self, x, p):
+        k = self._k
+        parts = [np.linalg.inv(k.mass_matrix(x, p)), k.bias(x, p), k.contact_jacobian(x, p), k.jdot_nu(x, p),
+                 k.gaps(x, p), k.face_coordinates(x, p), k.hand(x, p), k.hand_jacobian(x, p), k.arm_gravity(x, p)]
+        return np.concatenate([np.ravel(a) for a in parts])
+
+
+def test_the_fused_kernel_simulates_the_run_of_the_single_kernels(k, run):
+    single = simulate_task(_SingleKernels(k))
+    assert single.modes == run.modes and single.phase == run.phase and single.events == run.events
+    np.testing.assert_allclose(single.x, run.x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(single.F, run.F, rtol=0, atol=1e-9)
+
+
+def test_a_state_where_the_model_is_not_finite_is_reported(k):
+    p = np.array(list(k.PARAMS.values()))
+    x = np.array([0.5, -1.0, 1.2, 0.168, np.nan, 0.0, 0.0, 0.0])
+    with pytest.raises(SimulationError, match="not finite"):
+        step(k, x, np.zeros(2), p)
+
+
+@pytest.mark.slow
+def test_compiled_kernels_simulate_the_same_run_bound_to_one_point(tmp_path, monkeypatch, run):
+    """The C module's step_blocks through ``k.point`` (a ctypes call a step): the same run."""
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.fail("this test builds the C kernels with gcc, which is not on PATH")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", gcc)
+    folder = tmp_path / "push_block"
+    folder.mkdir()
+    for name, text in generate(EXAMPLE, backends=("numpy", "c")).files.items():
+        (folder / name).write_text(text, encoding="utf-8")
+    choice = planner_kernels(folder, "c")
+    assert choice.backend == "c"
+    blocks = BlockEvaluator(choice.module, None)
+    assert blocks._bound is not None  # the bound single-point path, not the numpy fallback
+    c = simulate_task(choice.module)
+    assert c.modes == run.modes
+    np.testing.assert_allclose(c.x, run.x, rtol=0, atol=1e-12)
+
+
 @pytest.mark.slow
 def test_simulate_cli(tmp_path):
     out, plot = tmp_path / "push.json", tmp_path / "push.png"
@@ -119,3 +173,47 @@ def test_simulate_cli(tmp_path):
     r = run_cli("simulate", sticky, "-q", "-o", tmp_path / "gen", "--out", tmp_path / "z.json")
     assert r.returncode == 1 and "painleve" in r.stderr and "Painlevé-type" in r.stderr
     assert json.loads((tmp_path / "z.json").read_text())["failure"].startswith("step 16")
+
+
+def test_saved_figures_carry_no_version_or_date_stamps(tmp_path):
+    """gen.planners.figures.save_figure: two saves of the same figure are the same bytes, in
+    each format matplotlib would otherwise stamp, and name neither matplotlib's version nor
+    today's date."""
+    import datetime
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gen.planners.figures import save_figure
+
+    stamps = (matplotlib.__version__.encode(), datetime.date.today().isoformat().encode(),
+              datetime.date.today().strftime("%Y%m%d").encode())
+    for suffix in (".png", ".pdf", ".svg"):
+        written = []
+        for i in range(2):
+            fig, ax = plt.subplots()
+            ax.plot([0, 1, 2], [1, 0, 1], label="a")
+            ax.legend()
+            save_figure(fig, tmp_path / f"f{i}{suffix}")
+            plt.close(fig)
+            written.append((tmp_path / f"f{i}{suffix}").read_bytes())
+        assert written[0] == written[1], suffix
+        assert not any(stamp in written[0] for stamp in stamps), suffix
+
+
+@pytest.mark.slow
+def test_simulate_plot_is_the_same_bytes_under_two_hash_seeds(tmp_path):
+    """The README's figure is rewritten byte for byte: `nhgen simulate --plot` under two
+    PYTHONHASHSEEDs, a modest PNG at dpi 100 (1100 × 420 pixels)."""
+    written = []
+    for seed in ("0", "1"):
+        plot = tmp_path / f"push{seed}.png"
+        r = run_cli("simulate", EXAMPLE, "-q", "--out", tmp_path / f"push{seed}.json", "--plot", plot,
+                    env=subprocess_env(PYTHONHASHSEED=seed))
+        assert r.returncode == 0, r.stderr
+        written.append(plot.read_bytes())
+    assert written[0] == written[1]
+    assert 10_000 < len(written[0]) < 200_000
+    assert written[0][16:24] == (1100).to_bytes(4, "big") + (420).to_bytes(4, "big")  # IHDR width, height
