@@ -27,11 +27,11 @@ from gen.runtime import load_kernels
 
 LINKS = [Link(0.40, 2.0, 0.20, 0.030, 0.05), Link(0.35, 1.5, 0.17, 0.020, 0.05),
          Link(0.15, 0.5, 0.07, 0.002, 0.02)]
-TASK = RegraspTask()  # bar flipped (ζ_θ = π) and regrasped 5 cm along its axis
-# Σ: q1_r, q2_r, q1_g, q2_g, q3_g, w (6), t_r, t_f
-LOWER = np.array([-1.5, 0.3, -1.5, 0.3, -2.0] + [-3.0] * 6 + [0.4, 0.25])
-UPPER = np.array([0.5, 2.2, 0.5, 2.2, 2.0] + [3.0] * 6 + [1.0, 0.6])
-P_FEASIBLE = 0.02  # stated lower bound on the feasible fraction of Σ (measured: about 0.1)
+TASK = RegraspTask()  # bar regrasped 5 cm along its axis, clear of the links, then stopped
+# Σ: q1_r, q2_r, q1_g, q2_g, q3_g, w (6), t_r, t_f, t_s (the box of examples/planar3r_regrasp.yaml)
+LOWER = np.array([-1.0, 0.3, -1.2, 0.3, -2.0, -3.0, -3.0, -3.0, -3.0, -3.0, -3.0, 0.4, 0.25, 0.2])
+UPPER = np.array([0.5, 2.2, 0.5, 2.2, 2.0, 3.0, 1.0, 3.0, 3.0, 3.0, 3.0, 1.0, 0.5, 0.5])
+P_FEASIBLE = 0.01  # stated lower bound on the feasible fraction of Σ (measured: about 0.03)
 SEED = 3
 DENSE = 10_000
 
@@ -78,11 +78,12 @@ def independent_plan(sigma, P, dyn):
     pd = np.array([P[name] for name in dyn.PARAMS])
     q1r, q2r, q1g, q2g, q3g = sigma[:5]
     w = sigma[5:11].reshape(3, 2)
-    t_r, t_f = sigma[11], sigma[12]
+    t_r, t_f, t_s = sigma[11], sigma[12], sigma[13]
     g, l1, l2 = P["g"], P["l1"], P["l2"]
     qg = np.array([q1g, q2g, q3g])
     pose_g = dyn.forward_kinematics(qg, pd)
-    bar_g = pose_g[:2] + rot(pose_g[2]) @ np.array([P["zeta_x"], P["zeta_y"]])
+    offset = rot(pose_g[2]) @ np.array([P["zeta_x"], P["zeta_y"]])
+    bar_g = pose_g[:2] + offset
     th_g = pose_g[2] + P["zeta_th"]
     wrist = np.array([l1 * np.cos(q1r) + l2 * np.cos(q1r + q2r), l1 * np.sin(q1r) + l2 * np.sin(q1r + q2r)])
     d = bar_g + np.array([0.0, g * t_f ** 2 / 2]) - wrist   # the last link must point along d
@@ -92,9 +93,13 @@ def independent_plan(sigma, P, dyn):
     v_r = (bar_g - pose_r[:2] + np.array([0.0, g * t_f ** 2 / 2])) / t_f
     om = (th_g - pose_r[2]) / t_f
     qdr = np.linalg.solve(dyn.jacobian(qr, pd), np.array([v_r[0], v_r[1], om]))
-    qdg = np.linalg.solve(dyn.jacobian(qg, pd), np.array([v_r[0], v_r[1] - g * t_f, om]))
+    # at the catch the hand moves with the bar's material point at the jaw centre:
+    # v_c + ω × (p − c), p − c = −offset
+    v_g = np.array([v_r[0], v_r[1] - g * t_f]) + om * np.array([offset[1], -offset[0]])
+    qdg = np.linalg.solve(dyn.jacobian(qg, pd), np.array([v_g[0], v_g[1], om]))
     rel = np.zeros((3, 6))
     inter = np.zeros((3, 5))
+    stop = np.zeros((3, 5))
     for j in range(3):
         c4, c5 = w[j, 0] / t_r ** 4, w[j, 1] / t_r ** 5
         A = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [1, t_r, t_r ** 2, t_r ** 3], [0, 1, 2 * t_r, 3 * t_r ** 2]])
@@ -106,8 +111,14 @@ def independent_plan(sigma, P, dyn):
         A = np.array([[1, 0, 0, 0, 0], [0, 1, 0, 0, 0], [0, 0, 2, 0, 0], [1, T, T ** 2, T ** 3, T ** 4],
                       [0, 1, 2 * T, 3 * T ** 2, 4 * T ** 3]])
         inter[j] = np.linalg.solve(A, np.array([qr[j], qdr[j], qdd, qg[j], qdg[j]]))
-    return {"rel": rel, "inter": inter, "qr": qr, "qdr": qdr, "qg": qg, "qdg": qdg, "t_r": t_r, "t_f": t_f,
-            "pd": pd}
+        # stop: C² from the catch, at rest with zero acceleration after t_s (quartic)
+        qdd_g = np.polynomial.polynomial.polyval(T, np.polynomial.polynomial.polyder(inter[j], 2))
+        T = t_s
+        A = np.array([[1, 0, 0, 0, 0], [0, 1, 0, 0, 0], [0, 0, 2, 0, 0], [0, 1, 2 * T, 3 * T ** 2, 4 * T ** 3],
+                      [0, 0, 2, 6 * T, 12 * T ** 2]])
+        stop[j] = np.linalg.solve(A, np.array([qg[j], qdg[j], qdd_g, 0.0, 0.0]))
+    return {"rel": rel, "inter": inter, "stop": stop, "qr": qr, "qdr": qdr, "qg": qg, "qdg": qdg, "t_r": t_r,
+            "t_f": t_f, "t_s": t_s, "pd": pd}
 
 
 def joint_motion(coeffs, t):
@@ -122,43 +133,54 @@ def jdot_qd(dyn, q, qd, pd, h=1e-6):
     return np.einsum("...ij,...j->...i", dJ, qd)
 
 
-def independent_torque(dyn, q, qd, qdd, P, pd, held):
-    """M q̈ + C q̇ + G + Γ from the dynamics kernels (+ the held bar: Jᵀ (m a, m (a_y + g), I α))."""
+def held_centre(dyn, q, pd, offset):
+    """(x, y, θ) of a body held at ``offset`` (x, y) in the end-effector frame: (T, 3)."""
+    pose = dyn.forward_kinematics(q, pd)
+    c, s = np.cos(pose[..., 2]), np.sin(pose[..., 2])
+    return np.stack([pose[..., 0] + c * offset[0] - s * offset[1], pose[..., 1] + s * offset[0] + c * offset[1],
+                     pose[..., 2]], axis=-1)
+
+
+def independent_torque(dyn, q, qd, qdd, P, pd, held, offset=(0.0, 0.0), h=1e-6):
+    """M q̈ + C q̇ + G + Γ from the dynamics kernels (+ a held bar: J_cᵀ (m c̈, m (c̈_y + g), I θ̈)
+    with the bar's centre c at ``offset`` in the hand; its acceleration by central differences
+    of c(q(t)) along the motion: J_c q̈ + J̇_c q̇ = d²c/dt²)."""
     tau = (np.einsum("...ij,...j->...i", dyn.mass_matrix(q, pd), qdd)
            + np.einsum("...ij,...j->...i", dyn.coriolis_matrix(q, qd, pd), qd)
            + dyn.gravity(q, pd) + dyn.friction(qd, pd))
     if held:
-        m, L = P["m_o"], P["L_o"]
-        J = dyn.jacobian(q, pd)
-        acc = np.einsum("...ij,...j->...i", J, qdd) + jdot_qd(dyn, q, qd, pd)
-        wrench = np.stack([m * acc[..., 0], m * (acc[..., 1] + P["g"]), m * L ** 2 / 12 * acc[..., 2]], axis=-1)
-        tau = tau + np.einsum("...ji,...j->...i", J, wrench)
+        m, inertia = P["m_o"], P["I_o"]
+        Jc = np.stack([(held_centre(dyn, q + h * e, pd, offset) - held_centre(dyn, q - h * e, pd, offset)) / (2 * h)
+                       for e in np.eye(3)], axis=-1)                       # (T, 3, 3)
+        dt = 1e-4  # q(t ± dt) to second order: the second difference is exact for it
+        qp, qm = q + qd * dt + qdd * dt ** 2 / 2, q - qd * dt + qdd * dt ** 2 / 2
+        acc = (held_centre(dyn, qp, pd, offset) - 2 * held_centre(dyn, q, pd, offset)
+               + held_centre(dyn, qm, pd, offset)) / dt ** 2
+        wrench = np.stack([m * acc[..., 0], m * (acc[..., 1] + P["g"]), inertia * acc[..., 2]], axis=-1)
+        tau = tau + np.einsum("...ji,...j->...i", Jc, wrench)
     return tau
 
 
 def time_grid_psi(k, sigma, n=DENSE):
-    """Ψ on n uniform time points of [0, t_g]: release components where t < t_r, interception
-    components where t ≥ t_r, events everywhere. Returns (t, values (n, n_c) with NaN for the
-    components of the other phase)."""
-    t_r, t_f = sigma[11], sigma[12]
-    t = np.linspace(0.0, t_r + t_f, n)
-    rel = t < t_r
-    lam = np.where(rel, t / t_r, (t - t_r) / t_f)[:, None]
-    values = k.psi(lam, sigma)
+    """Ψ on n uniform time points of [0, t_g + t_s]: each phase's components in its own time
+    span, events everywhere. Returns (t, phase index (n,), values (n, n_c) with NaN for the
+    components of the other phases)."""
+    t_r, t_f, t_s = sigma[11], sigma[12], sigma[13]
+    t = np.linspace(0.0, t_r + t_f + t_s, n)
+    phase = np.where(t < t_r, 0, np.where(t < t_r + t_f, 1, 2))
+    lam = np.choose(phase, [t / t_r, (t - t_r) / t_f, (t - t_r - t_f) / t_s])[:, None]
+    values = k.psi(lam, sigma).copy()
     names = np.array(k.CONSTRAINTS)
-    in_release = np.char.startswith(names, "release.")
-    in_intercept = np.char.startswith(names, "intercept.")
-    values = values.copy()
-    values[np.ix_(rel, in_intercept)] = np.nan
-    values[np.ix_(~rel, in_release)] = np.nan
-    return t, values
+    for i, prefix in enumerate(("release.", "intercept.", "stop.")):
+        values[np.ix_(phase != i, np.char.startswith(names, prefix))] = np.nan
+    return t, phase, values
 
 
 # ---------------------------------------------------------------- tests
 
 def test_sample_count_is_the_seed_bound():
     assert sample_count(0.99, 0.01) == 459
-    assert sample_count(0.99, P_FEASIBLE) == 228
+    assert sample_count(0.99, 0.02) == 228
     assert sample_count(0.9, 0.5) == 4  # 1 − 0.5⁴ ≥ 0.9 > 1 − 0.5³
     for p_max, p_f in ((0.99, 0.01), (0.999, 0.05), (0.5, 0.3)):
         n = sample_count(p_max, p_f)
@@ -196,7 +218,9 @@ def test_kernels_arguments_and_batching(setup):
     for i in (0, 4):
         for j in (0, 3, 6):
             np.testing.assert_allclose(batched[i, j], k.psi(lam[j:j + 1], sigma[i]), rtol=1e-13, atol=1e-13)
-    assert k.torques(lam[:, None], sigma[0]).shape == (7, 2, 3)
+    assert k.torques(lam[:, None], sigma[0]).shape == (7, 3, 3)      # release, intercept, stop
+    assert k.reference(lam[:, None], sigma[0]).shape == (7, 3, 9)
+    assert k.clearance(lam[:, None], sigma[0]).shape == (7, 3)
     assert k.release_state(sigma).shape == (5, 12)
 
 
@@ -217,6 +241,8 @@ def test_release_and_catch_conditions_hold_by_construction(setup):
     # the bar leaves with the hand's state, and the motion is C² at the release
     ref0, ref1 = k.reference(np.zeros((200, 1)), sigma)[ok], k.reference(np.ones((200, 1)), sigma)[ok]
     np.testing.assert_allclose(ref1[:, 0], ref0[:, 1], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(ref1[:, 1], ref0[:, 2], rtol=1e-9, atol=1e-9)   # C² into the stop
+    np.testing.assert_allclose(ref1[:, 2, 3:], 0.0, atol=1e-9)                  # at rest, q̈ = 0
     rs, cs = k.release_state(sigma)[ok], k.catch_state(sigma)[ok]
     np.testing.assert_allclose(ref1[:, 0, :6], rs[:, :6], rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(ref1[:, 1, :6], cs[:, :6], rtol=1e-9, atol=1e-9)
@@ -283,40 +309,46 @@ def test_skip_finds_a_feasible_plan_checked_on_a_dense_time_grid(setup, planned)
     assert result.cost <= result.start_cost
     sigma = result.sigma
     assert np.all(sigma >= LOWER) and np.all(sigma <= UPPER)
-    np.testing.assert_allclose(result.cost, sigma[11] + sigma[12])
+    np.testing.assert_allclose(result.cost, sigma[11] + sigma[12] + sigma[13])
 
     # every accepted sample (and σ*) is feasible on 10⁴ uniform λ per phase
     assert np.all(dense_max(k, result.feasible) <= 0.0)
     # σ* on 10⁴ uniform time points of [0, t_g], with the psi kernel …
-    t, values = time_grid_psi(k, sigma)
+    t, phase, values = time_grid_psi(k, sigma)
     assert np.nanmax(values) <= 0.0, np.array(k.CONSTRAINTS)[np.nanargmax(np.nanmax(values, axis=0))]
 
     # … and independently: the plan rebuilt in numpy, torques from the dynamics kernels
     P = params(k)
     plan = independent_plan(sigma, P, dyn)
     np.testing.assert_allclose(k.release_state(sigma)[:6], np.concatenate([plan["qr"], plan["qdr"]]), atol=1e-10)
-    rel = t < plan["t_r"]
     q = np.empty((t.size, 3))
     qd, qdd, tau = np.empty_like(q), np.empty_like(q), np.empty_like(q)
-    for mask, coeffs, shift, held in ((rel, plan["rel"], 0.0, True), (~rel, plan["inter"], plan["t_r"], False)):
+    zeta_xy = (P["zeta_x"], P["zeta_y"])
+    t_g = plan["t_r"] + plan["t_f"]
+    for i, coeffs, shift, held, offset in ((0, plan["rel"], 0.0, True, (0.0, 0.0)),
+                                           (1, plan["inter"], plan["t_r"], False, (0.0, 0.0)),
+                                           (2, plan["stop"], t_g, True, zeta_xy)):
+        mask = phase == i
         q[mask], qd[mask], qdd[mask] = joint_motion(coeffs, t[mask] - shift)
-        tau[mask] = independent_torque(dyn, q[mask], qd[mask], qdd[mask], P, plan["pd"], held)
+        tau[mask] = independent_torque(dyn, q[mask], qd[mask], qdd[mask], P, plan["pd"], held, offset)
     tau_max = np.array([P[f"tau_max{j}"] for j in (1, 2, 3)])
     qd_max = np.array([P[f"qd_max{j}"] for j in (1, 2, 3)])
     q_min = np.array([P[f"q_min{j}"] for j in (1, 2, 3)])
     q_max = np.array([P[f"q_max{j}"] for j in (1, 2, 3)])
     assert np.all(np.abs(tau) <= tau_max), np.abs(tau).max(axis=0)
     assert np.all(np.abs(qd) <= qd_max) and np.all(q >= q_min) and np.all(q <= q_max)
+    # the plan ends at rest: q̇ = q̈ = 0 at t_g + t_s, the independent polynomials say so too
+    end = joint_motion(plan["stop"], np.array([plan["t_s"]]))
+    assert np.max(np.abs(end[1])) < 1e-6 and np.max(np.abs(end[2])) < 1e-6
     # the generated torque kernel agrees with the independent torques
-    lam = np.where(rel, t / plan["t_r"], (t - plan["t_r"]) / plan["t_f"])[:, None]
-    kernel_tau = k.torques(lam, sigma)
-    kernel_tau = np.where(rel[:, None], kernel_tau[:, 0], kernel_tau[:, 1])
-    np.testing.assert_allclose(kernel_tau, tau, rtol=1e-6, atol=1e-6 * tau_max.max())
+    lam = np.choose(phase, [t / plan["t_r"], (t - plan["t_r"]) / plan["t_f"], (t - t_g) / plan["t_s"]])[:, None]
+    kernel_tau = k.torques(lam, sigma)[np.arange(t.size), phase]
+    np.testing.assert_allclose(kernel_tau, tau, rtol=1e-5, atol=1e-5 * tau_max.max())
     # the torque constraint itself, recomputed: max_i |τ_i|/τ_max,i − 1 on the grid
     names = list(k.CONSTRAINTS)
-    cols = [[names.index(f"{ph}.tau{j}_max") for j in (1, 2, 3)] for ph in ("release", "intercept")]
-    psi_tau = np.where(rel[:, None], values[:, cols[0]], values[:, cols[1]])
-    np.testing.assert_allclose(psi_tau, tau / tau_max - 1, atol=1e-6)
+    cols = np.array([[names.index(f"{ph}.tau{j}_max") for j in (1, 2, 3)] for ph in ("release", "intercept", "stop")])
+    psi_tau = values[np.arange(t.size)[:, None], cols[phase]]
+    np.testing.assert_allclose(psi_tau, tau / tau_max - 1, atol=1e-5)
 
 
 def simulate_catch(k, dyn, sigma, dq0):
@@ -327,8 +359,8 @@ def simulate_catch(k, dyn, sigma, dq0):
     t_r, t_f = sigma[11], sigma[12]
     kp = np.array([P[f"kp{j}"] for j in (1, 2, 3)])
     kd = np.array([P[f"kd{j}"] for j in (1, 2, 3)])
-    m, L, g = P["m_o"], P["L_o"], P["g"]
-    Mo = np.diag([m, m, m * L ** 2 / 12])
+    m, g = P["m_o"], P["g"]
+    Mo = np.diag([m, m, P["I_o"]])
     grav = np.array([0.0, m * g, 0.0])
 
     def rhs(t, y, held):
@@ -364,6 +396,9 @@ def simulate_catch(k, dyn, sigma, dq0):
     v_obj = np.array([vel_r[0], vel_r[1] - g * t_f, vel_r[2]])
     pose_g = dyn.forward_kinematics(yg[:3], pd)
     vel_g = dyn.jacobian(yg[:3], pd) @ yg[3:]
+    # ξ's velocity part at the jaw centre p: the bar's material point there, v_c + ω (−r_y, r_x), r = p − c
+    r = pose_g[:2] - c
+    v_obj[:2] += v_obj[2] * np.array([-r[1], r[0]])
     xi = np.concatenate([rot(pose_g[2]).T @ (c - pose_g[:2]), [theta - pose_g[2]], vel_g - v_obj])
     return xi, err_r
 
@@ -394,7 +429,7 @@ def test_closed_loop_simulation_catches_the_bar(setup, planned):
 def test_infeasible_box_gives_a_clean_result(setup):
     k = setup["k"]
     lower, upper = LOWER.copy(), UPPER.copy()
-    lower[11:], upper[11:] = [0.05, 0.05], [0.06, 0.06]  # a toss and catch in 0.1 s: far beyond the motors
+    lower[11:13], upper[11:13] = [0.05, 0.05], [0.06, 0.06]  # a toss and catch in 0.1 s: far beyond the motors
     result = skip(k, lower, upper, seed=0, n_samples=64)
     assert not result.success and result.sigma is None and result.cost is None
     assert result.message == "no feasible point among 64 samples"
@@ -455,7 +490,7 @@ def variants(setup, tmp_path_factory):
 def variant_sigma(k, n, seed):
     rng = np.random.default_rng(seed)
     box = {"q1_r": (-1.5, 0.5), "q2_r": (0.3, 2.2), "q3_r": (-2.0, 2.0), "q1_g": (-1.5, 0.5), "q2_g": (0.3, 2.2),
-           "q3_g": (-2.0, 2.0), "t_r": (0.4, 1.0), "t_f": (0.25, 0.6)}
+           "q3_g": (-2.0, 2.0), "t_r": (0.4, 1.0), "t_f": (0.25, 0.6), "t_s": (0.2, 0.5)}
     lo, hi = zip(*[box.get(s, (-1.0, 1.0)) for s in k.SIGMA])
     return rng.uniform(lo, hi, (n, len(k.SIGMA)))
 
@@ -463,7 +498,7 @@ def variant_sigma(k, n, seed):
 def test_options_degrees_direction_and_turns(variants):
     k = variants["degrees"]
     P = params(k)
-    assert len(k.SIGMA) == 2 + 3 + 3 * 3 + 3 * 1 + 2 and "w1_6" in k.SIGMA and "v3_5" in k.SIGMA
+    assert len(k.SIGMA) == 2 + 3 + 3 * 3 + 3 * 1 + 3 and "w1_6" in k.SIGMA and "v3_5" in k.SIGMA
     sigma = variant_sigma(k, 100, 8)
     values = k.psi(np.full((100, 1), 0.5), sigma)
     ok = np.all(np.isfinite(values), axis=-1)

@@ -44,6 +44,10 @@ class CasadiExprPrinter(_Names, PythonCodePrinter):
             return f"1/{self.parenthesize(expr.base, 1000)}"
         return super()._print_Pow(expr, rational=rational)
 
+    def _print_sign(self, expr):
+        # the Python printer's `0.0 if x == 0 else copysign(1, x)` cannot branch on an SX
+        return f"ca.sign({self._print(expr.args[0])})"
+
     def _print_sinc(self, expr):
         # sin(s)/s with its limit 1 at s = 0 (if_else discards the unselected 0/0).
         s = self._print(expr.args[0])

@@ -137,11 +137,12 @@ class SkipPlanner:
             raise PlanFailed(result.message)
         planning = time.perf_counter() - began
         sigma = result.sigma
-        t_r, t_f = float(sigma[-2]), float(sigma[-1])
         names = list(kernels.SIGMA)
+        t_r, t_f = float(sigma[names.index("t_r")]), float(sigma[names.index("t_f")])
+        t_s = float(sigma[names.index("t_s")]) if "t_s" in names else 0.0
         data = {"seed": seed, "cost_kind": cost, "cost": float(result.cost),
                 "sigma": {name: float(v) for name, v in zip(names, sigma)},
-                "t_r": t_r, "t_f": t_f, "t_g": t_r + t_f,
+                "t_r": t_r, "t_f": t_f, "t_g": t_r + t_f, "t_s": t_s, "t_rest": t_r + t_f + t_s,
                 "n_samples": result.n_samples, "n_feasible": result.n_feasible,
                 "start_cost": float(result.start_cost), "iterations": result.iterations, "stop": result.stop,
                 "message": result.message,
@@ -149,9 +150,11 @@ class SkipPlanner:
                 "params": dict(zip(kernels.PARAMS, np.asarray(p, float).tolist()))}
         lines = [f"regrasp plan (SKIP, seed {seed}, cost {cost})", "  sigma* ="]
         lines += [f"    {name:>5} = {value:.10g}" for name, value in data["sigma"].items()]
-        lines.append(f"  t_r = {t_r:.6g} s, t_g = {t_r + t_f:.6g} s, cost ({cost}) = {result.cost:.6g}")
+        lines.append(f"  t_r = {t_r:.6g} s, t_g = {t_r + t_f:.6g} s, at rest at {t_r + t_f + t_s:.6g} s, "
+                     f"cost ({cost}) = {result.cost:.6g}")
         lines.append(f"  N = {result.n_samples} samples, {result.n_feasible} feasible; {result.message}")
-        return Plan("skip", durations=[t_r, t_f], inputs=[[], []], planning_s=planning,
+        durations = [t_r, t_f] + ([t_s] if "t_s" in names else [])  # release, flight, stop
+        return Plan("skip", durations=durations, inputs=[[] for _ in durations], planning_s=planning,
                     simulation_s=None, extra=data, summary_lines=lines, raw=result)
 
 

@@ -68,6 +68,11 @@ __all__ = ["SkipOptions", "SkipResult", "CheckResult", "SearchResult", "SkipChun
            "skip", "dense_max", "time_cost", "effort_cost"]
 
 CHUNK = 256  # samples per dense (grid) evaluation: bounds the (chunk, grid, n_constraints) temporaries
+PIECES = 256  # λ pieces of the certified slope bound (a power of 2: λ·PIECES is exact)
+REFINE, REFINE_SPLIT = 2, 8  # unbounded pieces are split 8-fold, at most twice
+WINDOW = 8  # pieces a certified step may look ahead
+SMAX_KINDS = ("certified", "grid")
+DEFAULT_SMAX = "certified"
 
 
 @dataclass(frozen=True)
@@ -89,6 +94,7 @@ class SkipOptions:
     eps_p: float = 1e-3
     slope_grid: int = 257
     slope_safety: float = 1.5
+    smax: str = DEFAULT_SMAX
     max_steps: int = 20000
     eps_g: float = 1e-3
     step: float = 0.05
@@ -189,15 +195,95 @@ def slope_bound(kernels, sigma, p=None, grid: int = 257, safety: float = 1.5) ->
     return safety * out
 
 
+def _enclosure(f, sigma, lam_lo, lam_hi, params):
+    """``max_i sup |∂Ψ_i/∂λ|`` over ``[lam_lo, lam_hi]`` (R,) at σ rows (R, k) by intervals."""
+    out = np.empty(len(sigma))
+    step = CHUNK * 16
+    for s in range(0, len(sigma), step):
+        sig = sigma[s:s + step].T
+        rows = f((lam_lo[None, s:s + step], lam_hi[None, s:s + step]), (sig, sig), params)
+        out[s:s + step] = np.max(np.stack([r.magnitude() for r in rows]), axis=0)
+    return out
+
+
+def certified_slope_bound(kernels, sigma, p=None, pieces: int = PIECES, refine: int = REFINE) -> np.ndarray:
+    """Per-sample, per-piece bounds ``S[b, m] ≥ max_i sup |∂Ψ_i/∂λ|`` over
+    ``λ ∈ [m/pieces, (m+1)/pieces]`` (B, pieces): the emitted ``dpsi_dlam`` block run on
+    intervals (:mod:`gen.planners.interval`; σ and p points, λ the piece), so the bound holds
+    for every λ of the piece — the paper's eq. (16) solved by enclosure instead of search.
+
+    A piece whose enclosure is unbounded (the interval of a distance reaching 0 under a
+    square root's derivative, a division by an interval through 0) is split into
+    ``REFINE_SPLIT`` sub-pieces, up to ``refine`` times; its bound is the largest of its
+    sub-pieces' (still a bound for the whole piece). ``inf`` where that does not help."""
+    from .interval import interval_kernel
+
+    sigma = np.atleast_2d(np.asarray(sigma, float))
+    B, k = sigma.shape
+    f = interval_kernel(kernels, "dpsi_dlam")
+    params = tuple(kernels.PARAMS.values()) if p is None else tuple(float(v) for v in np.asarray(p, float))
+    # rows: (sample, piece); each row's interval is [lo, lo + width]
+    owner = np.arange(B * pieces)
+    lo = np.tile(np.arange(pieces) / pieces, B)
+    width = np.full(B * pieces, 1.0 / pieces)
+    rows_sigma = np.repeat(sigma, pieces, axis=0)
+    bound = _enclosure(f, rows_sigma, lo, np.minimum(lo + width, 1.0), params)
+    best = bound.copy()
+    for _ in range(refine):
+        bad = ~np.isfinite(bound)
+        if not np.any(bad):
+            break
+        split = REFINE_SPLIT
+        owner_bad = np.repeat(owner[bad], split)
+        width_bad = np.repeat(width[bad] / split, split)
+        lo_bad = np.repeat(lo[bad], split) + np.tile(np.arange(split), int(bad.sum())) * width_bad
+        sig_bad = np.repeat(rows_sigma[bad], split, axis=0)
+        sub = _enclosure(f, sig_bad, lo_bad, np.minimum(lo_bad + width_bad, 1.0), params)
+        # a refined piece's bound: the max over its sub-pieces (inf while any is unbounded)
+        refined = np.full(B * pieces, -np.inf)
+        np.maximum.at(refined, owner_bad, np.where(np.isfinite(sub), sub, np.inf))
+        hit = np.unique(owner_bad)
+        best[hit] = refined[hit]
+        owner, lo, width, rows_sigma, bound = owner_bad, lo_bad, width_bad, sig_bad, sub
+    return best.reshape(B, pieces)
+
+
+def _certified_step(lam, budget, bounds, window: int = WINDOW):
+    """The next λ: ``λ + Δλ`` (at most 1) such that no Ψ_i can climb ``budget`` within the step,
+    for the piecewise-constant slope bound ``S`` (rows ``bounds`` (B, M), piece m covering
+    ``[m/M, (m+1)/M]``). Looking ``window`` pieces ahead: with ``S_j`` the largest bound of
+    pieces ``m0 … m0 + j`` (m0 the piece of λ) and ``e_j`` the end of piece ``m0 + j``,
+    ``Δλ_j = min(budget/S_j, e_j − λ)`` keeps the step inside those pieces, where every slope
+    is ≤ S_j; the step is the largest ``Δλ_j``. With one piece this is Algorithm 2's
+    ``−Ψ_λ/S_max`` (clamped at λ = 1)."""
+    B, M = bounds.shape
+    m0 = np.minimum(np.floor(lam * M).astype(np.int64), M - 1)
+    ahead = np.arange(min(window, M) + 1)
+    idx = np.minimum(m0[:, None] + ahead[None, :], M - 1)
+    S = np.maximum(np.maximum.accumulate(bounds[np.arange(B)[:, None], idx], axis=1), 1e-12)
+    reach = np.minimum((m0[:, None] + ahead[None, :] + 1) / M, 1.0) - lam[:, None]
+    step = np.minimum(budget[:, None] / S, reach).max(axis=1)
+    return np.minimum(lam + step, 1.0)
+
+
 def adaptive_check(kernels, sigma, p=None, eps_p: float = 1e-3, *, s_max=None, grid: int = 257,
-                   safety: float = 1.5, max_steps: int = 20000) -> CheckResult:
-    """Algorithm 2 on a batch (B, k) (or one σ (k,)); see the module docstring."""
+                   safety: float = 1.5, max_steps: int = 20000, smax: str = DEFAULT_SMAX,
+                   pieces: int = PIECES) -> CheckResult:
+    """Algorithm 2 on a batch (B, k) (or one σ (k,)); see the module docstring. ``smax``:
+    ``"grid"`` (the heuristic :func:`slope_bound`) or ``"certified"``
+    (:func:`certified_slope_bound`, stepping by :func:`_certified_step`); ``s_max`` given
+    (B,) or (B, pieces) overrides both."""
     t0 = time.perf_counter()
     sigma = np.atleast_2d(np.asarray(sigma, float))
     B = len(sigma)
+    if smax not in SMAX_KINDS:
+        raise ValueError(f"smax must be one of {SMAX_KINDS}; got {smax!r}")
     if s_max is None:
-        s_max = slope_bound(kernels, sigma, p, grid, safety)
-    s_max = np.maximum(np.asarray(s_max, float), 1e-12)
+        s_max = (certified_slope_bound(kernels, sigma, p, pieces) if smax == "certified"
+                 else slope_bound(kernels, sigma, p, grid, safety))
+    s_max = np.asarray(s_max, float)
+    bounds = s_max.reshape(B, -1)
+    s_max = bounds.max(axis=1)
     lam = np.zeros(B)
     steps = np.zeros(B, dtype=np.int64)
     feasible = np.zeros(B, dtype=bool)
@@ -216,7 +302,7 @@ def adaptive_check(kernels, sigma, p=None, eps_p: float = 1e-3, *, s_max=None, g
         feasible[good[done]] = True
         active[good[done]] = False
         go = good[~done]
-        lam[go] = np.minimum(lam[go] - psi_l[ok][~done] / s_max[go], 1.0)
+        lam[go] = _certified_step(lam[go], -psi_l[ok][~done], bounds[go])
         steps[go] += 1
         over = go[steps[go] > max_steps]
         gave_up += len(over)
@@ -242,6 +328,7 @@ class SkipChunk:
     grid: int
     safety: float
     max_steps: int
+    smax: str = DEFAULT_SMAX
 
 
 @dataclass
@@ -270,7 +357,7 @@ def check_chunk(task: SkipChunk) -> ChunkOutcome:
     kernels = task.kernels.load() if isinstance(task.kernels, KernelRef) else task.kernels
     samples = draw_uniform(task.chunk, task.lower, task.upper)
     check = adaptive_check(kernels, samples, task.p, task.eps_p, grid=task.grid, safety=task.safety,
-                           max_steps=task.max_steps)
+                           max_steps=task.max_steps, smax=task.smax)
     local = np.flatnonzero(check.feasible)
     return ChunkOutcome(task.chunk.start, task.chunk.count, task.chunk.start + local, samples[local],
                         int(check.evaluations), int(check.gave_up), int(check.steps.sum()),
@@ -300,7 +387,8 @@ class SearchResult:
 
 
 def feasibility_search(kernels, lower, upper, p=None, *, n_samples=None, p_max=0.99, p_feasible=0.01,
-                       eps_p=1e-3, seed=0, grid=257, safety=1.5, max_steps=20000, sweep: SweepOptions | None = None,
+                       eps_p=1e-3, seed=0, grid=257, safety=1.5, max_steps=20000, smax=DEFAULT_SMAX,
+                       sweep: SweepOptions | None = None,
                        on_chunk: Callable | None = None, say: Callable | None = None) -> SearchResult:
     """Algorithm 1 over N samples of the box (module docstring), chunked and mapped by
     :func:`gen.sweep.open_sweep` (``sweep`` None: in this process). ``on_chunk(done,
@@ -322,7 +410,7 @@ def feasibility_search(kernels, lower, upper, p=None, *, n_samples=None, p_max=0
 
     with open_sweep(sweep, len(chunks), say) as runner:
         ref = kernels if runner.in_process else kernel_ref(kernels)
-        tasks = [SkipChunk(ref, c, lower, upper, p_arr, eps_p, grid, safety, max_steps) for c in chunks]
+        tasks = [SkipChunk(ref, c, lower, upper, p_arr, eps_p, grid, safety, max_steps, smax) for c in chunks]
         outcomes = runner.map(check_chunk, tasks, on_result=arrived)
         where = runner.where
     k = lower.size
@@ -338,8 +426,10 @@ def feasibility_search(kernels, lower, upper, p=None, *, n_samples=None, p_max=0
 # ------------------------------------------------------------------ costs
 
 def time_cost(kernels, p=None) -> Callable:
-    """``H(σ) = t_g`` from the ``goal_time`` kernel."""
-    return lambda sigma: kernels.goal_time(sigma, p)[..., 0]
+    """``H(σ)``: the time at rest ``t_g + t_s`` (``rest_time`` kernel) where the module has a
+    stop phase, else ``t_g`` (``goal_time``)."""
+    kernel = getattr(kernels, "rest_time", None) or kernels.goal_time
+    return lambda sigma: kernel(sigma, p)[..., 0]
 
 
 def effort_cost(kernels, p=None, points: int = 65) -> Callable:
@@ -375,7 +465,7 @@ def _cost_function(cost, kernels, p):
 
 def local_optimization(kernels, start, cost: Callable, lower, upper, p=None, *, eps_g=1e-3, step=0.05,
                        backtrack=4, max_iterations=200, fd_step=1e-6, eps_p=1e-3, grid=257, safety=1.5,
-                       max_steps=20000):
+                       max_steps=20000, smax=DEFAULT_SMAX):
     """Projected gradient descent of ``cost`` from the feasible ``start`` (Algorithm 3, lines 2–12).
 
     Returns ``(sigma*, H(sigma*), iterations, stop, history, checks)``.
@@ -415,7 +505,8 @@ def local_optimization(kernels, start, cost: Callable, lower, upper, p=None, *, 
         accepted = False
         for _attempt in range(backtrack + 1):
             trial = np.clip(u - gamma * g, 0.0, 1.0)
-            check = adaptive_check(kernels, sig(trial), p, eps_p, grid=grid, safety=safety, max_steps=max_steps)
+            check = adaptive_check(kernels, sig(trial), p, eps_p, grid=grid, safety=safety, max_steps=max_steps,
+                                   smax=smax)
             checks += 1
             if check.feasible[0]:
                 accepted = True
@@ -457,7 +548,7 @@ def skip(kernels, lower, upper, p=None, *, cost="time", seed: int = 0, options: 
     t0 = time.perf_counter()
     search = feasibility_search(kernels, lower, upper, p, n_samples=opts.n_samples, p_max=opts.p_max,
                                 p_feasible=opts.p_feasible, eps_p=opts.eps_p, seed=seed, grid=opts.slope_grid,
-                                safety=opts.slope_safety, max_steps=opts.max_steps, sweep=sweep,
+                                safety=opts.slope_safety, max_steps=opts.max_steps, smax=opts.smax, sweep=sweep,
                                 on_chunk=on_chunk, say=say)
     t_search = time.perf_counter() - t0
     n = search.n_samples
@@ -477,7 +568,7 @@ def skip(kernels, lower, upper, p=None, *, cost="time", seed: int = 0, options: 
     sigma, h, iterations, stop, history, checks = local_optimization(
         kernels, feasible[best], H, lower, upper, p, eps_g=opts.eps_g, step=opts.step, backtrack=opts.backtrack,
         max_iterations=opts.max_iterations, fd_step=opts.fd_step, eps_p=opts.eps_p, grid=opts.slope_grid,
-        safety=opts.slope_safety, max_steps=opts.max_steps)
+        safety=opts.slope_safety, max_steps=opts.max_steps, smax=opts.smax)
     stats.update(optimize_seconds=time.perf_counter() - t1, optimize_checks=checks,
                  total_seconds=time.perf_counter() - t0)
     message = (f"{len(feasible)} of {n} samples feasible; descent from H = {costs[best]:.6g} to {h:.6g} "

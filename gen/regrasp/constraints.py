@@ -36,10 +36,11 @@ import sympy
 
 from ..ir import AUXILIARY, Argument, Kernel, KernelModule, ModuleMetadata, column, parameter_argument
 from ..symbols import symbol
+from .geometry import chain_points, object_ends, point_segment_distance2, uncrossed
 from .motion import PHASES, RegraspMotion
 
 KERNEL_NAMES = ("psi", "dpsi_dlam", "torques", "reference", "flight", "relative_state",
-                "release_state", "catch_state", "goal_time", "effort_density")
+                "release_state", "catch_state", "goal_time", "rest_time", "effort_density", "clearance")
 
 
 @dataclass(frozen=True)
@@ -58,17 +59,23 @@ class ConstraintSet:
 def inverse_dynamics(arm, q, qd, qdd, payload=None) -> sympy.Matrix:
     """``M(q) q̈ + C(q, q̇) q̇ + G(q) + Γ(q̇)`` (n, 1) at the given symbols or expressions.
 
-    ``payload = (mass, inertia, g)``: a body whose centre is the end effector's origin
-    (fk entries 0, 1), rigidly held: adds ``Jᵀ (m ẍ, m (ÿ + g), I φ̈)`` with the
-    end-effector acceleration ``J q̈ + J̇ q̇``, ``J̇ = Σ_k ∂J/∂q_k q̇_k``.
+    ``payload = (mass, inertia, g)`` or ``(mass, inertia, g, (o_x, o_y))``: a rigidly held
+    body whose centre is at ``c = p + R(φ) o`` (``p`` the end effector's origin, fk entries 0,
+    1; ``o = 0`` by default): adds ``J_cᵀ (m c̈_x, m (c̈_y + g), I φ̈)`` with ``J_c = ∂(c, φ)/∂q``
+    and ``(c̈, φ̈) = J_c q̈ + J̇_c q̇``, ``J̇_c = Σ_k ∂J_c/∂q_k q̇_k``.
     """
     n = arm.n
     qdd_m = sympy.Matrix(qdd)
     qd_m = sympy.Matrix(arm.qd)
     tau = arm.M * qdd_m + arm.C * qd_m + arm.G + arm.friction
     if payload is not None:
-        mass, inertia, g = payload
+        mass, inertia, g = payload[:3]
         J = arm.jacobian
+        if len(payload) > 3 and any(o != 0 for o in payload[3]):
+            ox, oy = payload[3]
+            fk = arm.fk
+            c, s_ = sympy.cos(fk[2]), sympy.sin(fk[2])
+            J = sympy.Matrix([fk[0] + c * ox - s_ * oy, fk[1] + s_ * ox + c * oy, fk[2]]).jacobian(list(arm.q))
         Jdot = sympy.zeros(*J.shape)
         for k in range(n):
             Jdot += J.diff(arm.q[k]) * arm.qd[k]
@@ -119,11 +126,32 @@ def prune(definitions, outputs):
     return tuple(reversed(keep))
 
 
+def object_scale(motion: RegraspMotion):
+    """The object's extent ``L_o + 2 r_o`` (> 0 for every shape): the length that makes the
+    floor and clearance constraints dimensionless."""
+    return motion.bar["length"] + 2 * motion.bar["radius"]
+
+
+def held_object_pose(motion: RegraspMotion, q, offset=True):
+    """``(c_x, c_y, θ)`` of the object held at ``ζ`` (``offset``) or at the jaw centre with
+    ``ξ = 0`` (not ``offset``) by the hand at joint values ``q``."""
+    fk = motion.arm.fk
+    at = lambda e: e.xreplace(dict(zip(motion.arm.q, q)))  # noqa: E731
+    x, y, phi = at(fk[0]), at(fk[1]), at(fk[2])
+    if not offset:
+        return x, y, phi
+    zx, zy, zth = motion.zeta[0], motion.zeta[1], motion.zeta[2]
+    return (x + sympy.cos(phi) * zx - sympy.sin(phi) * zy, y + sympy.sin(phi) * zx + sympy.cos(phi) * zy,
+            phi + zth)
+
+
 def _phase_constraints(motion: RegraspMotion, phase, torque):
     lim = motion.options["limits"]
     fk = motion.arm.fk
     at = lambda e: e.xreplace(dict(zip(motion.arm.q, phase.q)))  # noqa: E731
     L = motion.bar["length"]
+    r_o = motion.bar["radius"]
+    scale = object_scale(motion)
     out = []
     for j in range(motion.arm.n):
         out.append((f"tau{j + 1}_max", torque[j] / lim["tau_max"][j] - 1))
@@ -136,22 +164,117 @@ def _phase_constraints(motion: RegraspMotion, phase, torque):
         out.append((f"qd{j + 1}_max", phase.qd[j] / lim["qd_max"][j] - 1))
         out.append((f"qd{j + 1}_min", -phase.qd[j] / lim["qd_max"][j] - 1))
     if phase.name == "release":
-        cy, theta = at(fk[1]), at(fk[2])
-    else:
+        _, cy, theta = held_object_pose(motion, phase.q, offset=False)
+    elif phase.name == "intercept":
         cy, theta = motion.bar["pose"][1], motion.bar["pose"][2]
-    for k, sign in ((1, 1), (2, -1)):  # bar axis along the end effector's (object's) y axis
-        out.append((f"bar_end{k}_floor", (lim["floor"] - (cy + sign * L / 2 * sympy.cos(theta))) / L))
+    else:
+        _, cy, theta = held_object_pose(motion, phase.q)
+    for k, sign in ((1, 1), (2, -1)):  # object axis along the end effector's (object's) y axis
+        out.append((f"bar_end{k}_floor", (lim["floor"] + r_o - (cy + sign * L / 2 * sympy.cos(theta))) / scale))
+    if phase.name != "release":
+        out.append(("hand_floor", (lim["floor"] - at(fk[1])) / scale))
     if phase.name == "intercept":
-        out.append(("hand_floor", (lim["floor"] - at(fk[1])) / L))
+        out += clearance_constraints(motion, phase)
     return [(f"{phase.name}.{name}", e) for name, e in out]
 
 
+def _capsule_pieces(motion: RegraspMotion, q, centre, theta):
+    """The squared endpoint-to-segment distances between the links at ``q`` and the object
+    at ``(centre, θ)``: ``[(link j or None, name, d²)]``; see :mod:`gen.regrasp.geometry`."""
+    lim = motion.options["limits"]
+    points = chain_points(motion.arm, q, lim["palm"])
+    ends = object_ends(centre, theta, motion.bar["length"])
+    sphere = motion.bar["shape"] == "sphere"
+    pieces = []
+    for j in range(motion.arm.n):
+        seg = (points[j], points[j + 1])
+        for k, end in enumerate(ends[:1] if sphere else ends):
+            pieces.append((j, f"link{j + 1}_end{k + 1}", point_segment_distance2(end, *seg)))
+    if not sphere:
+        labels = ["base"] + [f"joint{i + 2}" for i in range(motion.arm.n - 1)] + ["palm"]
+        for i, (label, point) in enumerate(zip(labels, points)):  # each chain point once
+            pieces.append((min(i, motion.arm.n - 1), label, point_segment_distance2(point, *ends)))
+    return pieces
+
+
+def clearance_constraints(motion: RegraspMotion, phase):
+    """``clear_<piece>``: ``(R² − d²)/(L_o + 2 r_o)²`` for every endpoint-to-segment piece
+    between the links (capsules of radius ``r_link``) and the flying object (its capsule),
+    ``R = r_o + r_link + clearance``. Squared, so that ∂/∂λ has no ``1/d`` (whose enclosure
+    is unbounded where an interval of d reaches 0)."""
+    lim = motion.options["limits"]
+    R = motion.bar["radius"] + lim["r_link"] + lim["clearance"]
+    scale = object_scale(motion)
+    pose = motion.bar["pose"]
+    return [(f"clear_{name}", (R ** 2 - d2) / scale ** 2)
+            for _, name, d2 in _capsule_pieces(motion, phase.q, pose[:2], pose[2])]
+
+
+def link_gaps(motion: RegraspMotion, phase):
+    """Per link, the gap between its capsule and the flying object's: ``min d − r_o − r_link``
+    (a plotting output; min as ``(a + b − |a − b|)/2``)."""
+    lim = motion.options["limits"]
+    pose = motion.bar["pose"]
+    points = chain_points(motion.arm, phase.q, lim["palm"])
+    ends = object_ends(pose[:2], pose[2], motion.bar["length"])
+    gaps = []
+    for j in range(motion.arm.n):
+        seg = (points[j], points[j + 1])
+        values = [point_segment_distance2(ends[0], *seg)]
+        if motion.bar["shape"] != "sphere":  # the other end, and both ends of the link against the object
+            values += [point_segment_distance2(ends[1], *seg), point_segment_distance2(points[j], *ends),
+                       point_segment_distance2(points[j + 1], *ends)]
+        m = values[0]
+        for v in values[1:]:
+            m = (m + v - sympy.Abs(m - v)) / 2
+        gaps.append(sympy.sqrt(m) - motion.bar["radius"] - lim["r_link"])
+    return gaps
+
+
 def phase_torques(motion: RegraspMotion):
-    """``[τ_release, τ_intercept]``: (n, 1) matrices in the phases' definition symbols."""
+    """``[τ_release, τ_intercept, τ_stop]``: (n, 1) matrices in the phases' definition symbols
+    (the object held at the jaw centre while released, free while intercepted, held at ζ
+    while stopping)."""
     arm, bar = motion.arm, motion.bar
-    rel, inter = motion.phases
+    rel, inter, stop = motion.phases
     return [inverse_dynamics(arm, rel.q, rel.qd, rel.qdd, (bar["mass"], bar["inertia"], motion.g)),
-            inverse_dynamics(arm, inter.q, inter.qd, inter.qdd)]
+            inverse_dynamics(arm, inter.q, inter.qd, inter.qdd),
+            inverse_dynamics(arm, stop.q, stop.qd, stop.qdd,
+                             (bar["mass"], bar["inertia"], motion.g, (motion.zeta[0], motion.zeta[1])))]
+
+
+def release_separation(motion: RegraspMotion):
+    """``ρ̈_x``: the object's acceleration away from the palm along the opening axis (the
+    hand's x) at ``t_r``, in the hand's frame. With ``ρ = R(φ)ᵀ (c − p)`` and ``ρ = ρ̇ = 0`` at
+    the release, ``ρ̈ = R(φ)ᵀ (a_obj − a_hand)``: ``e_x(φ) · ((0, −g) − (J q̈ + J̇ q̇))``."""
+    arm, mr = motion.arm, motion.motion_release
+    q, qd, qdd = mr["q"], mr["qd"], mr["qdd"]
+    J = arm.jacobian
+    mapping = dict(zip(arm.q, q))
+    mapping.update(zip(arm.qd, qd))
+    acc = []
+    for i in range(2):
+        jdot_qd = sum((J[i, j].diff(arm.q[k]) * arm.qd[k] * arm.qd[j] for j in range(arm.n) for k in range(arm.n)),
+                      sympy.S.Zero)
+        acc.append((sum((J[i, j] * qdd[j] for j in range(arm.n)), sympy.S.Zero) + jdot_qd).xreplace(mapping))
+    phi = mr["pose"][2]
+    return sympy.cos(phi) * (-acc[0]) + sympy.sin(phi) * (-motion.g - acc[1])
+
+
+def catch_slip(motion: RegraspMotion):
+    """The relative velocities (2-vectors) of the jaws' contact points ``p ± (w_o/2) e_x(φ)``
+    and the object's material there at ``t_g``, from the motion's hand state and the flight:
+    ``(v_p + ω_h × d) − (v_c + ω_o × (p + d − c))``."""
+    mc, bar = motion.motion_catch, motion.bar
+    p, vh = mc["pose"], mc["vel"]
+    c, vo = bar["catch_pose"], bar["catch_vel"]
+    half = bar["width"] / 2
+    out = []
+    for sign in (1, -1):
+        dx, dy = sign * half * sympy.cos(p[2]), sign * half * sympy.sin(p[2])
+        rx, ry = p[0] + dx - c[0], p[1] + dy - c[1]
+        out.append((vh[0] - vh[2] * dy - (vo[0] - vo[2] * ry), vh[1] + vh[2] * dx - (vo[1] + vo[2] * rx)))
+    return out
 
 
 def event_constraints(motion: RegraspMotion):
@@ -163,7 +286,21 @@ def event_constraints(motion: RegraspMotion):
     e = [motion.xi_catch[i] - motion.zeta[i] for i in range(6)]
     dist2 = e[0] ** 2 + e[1] ** 2 + (2 - 2 * sympy.cos(e[2])) + e[3] ** 2 + e[4] ** 2 + e[5] ** 2
     catch = dist2 / lim["tol_catch"] ** 2 - 1
-    return [("event.release_parallel", parallel), ("event.catch", catch)]
+    out = [("event.release_parallel", parallel), ("event.catch", catch),
+           ("event.release_separation", (lim["a_sep"] - release_separation(motion)) / motion.g)]
+    for k, (sx, sy) in enumerate(catch_slip(motion)):
+        out.append((f"event.catch_slip{k + 1}", (sx ** 2 + sy ** 2) / lim["slip_max"] ** 2 - 1))
+    if motion.bar["shape"] != "sphere":  # a point cannot cross a segment it keeps away from
+        q = motion.motion_release["q"]
+        points = chain_points(motion.arm, q, lim["palm"])
+        cx, cy, theta = held_object_pose(motion, q, offset=False)
+        ends = object_ends((cx, cy), theta, motion.bar["length"])
+        scale = object_scale(motion)
+        for j in range(motion.arm.n):
+            link = sympy.sqrt((points[j + 1][0] - points[j][0]) ** 2 + (points[j + 1][1] - points[j][1]) ** 2)
+            out.append((f"event.uncrossed_link{j + 1}",
+                        -uncrossed(points[j], points[j + 1], *ends) / (scale * link) ** 2))
+    return out
 
 
 def regrasp_constraints(motion: RegraspMotion) -> ConstraintSet:
@@ -207,8 +344,9 @@ def regrasp_module(name: str, motion: RegraspMotion, spec_hash: str = "0" * 64,
     p = parameter_argument(motion.params)
     defs = motion.definitions
     torques = phase_torques(motion)
-    rel, inter = motion.phases
+    rel, inter, stop = motion.phases
     n_c = len(cs.names)
+    n = motion.arm.n
 
     def kernel(kname, args, entries, shape, output_name, doc, extra_defs=()):
         entries = list(entries)
@@ -218,7 +356,8 @@ def regrasp_module(name: str, motion: RegraspMotion, spec_hash: str = "0" * 64,
 
     lim = motion.options["limits"]
     effort = sum((T * sum(((tau[j] / lim["tau_max"][j]) ** 2 for j in range(motion.arm.n)), sympy.S.Zero)
-                  for T, tau in ((motion.t_r, torques[0]), (motion.t_f, torques[1]))), sympy.S.Zero)
+                  for T, tau in ((motion.t_r, torques[0]), (motion.t_f, torques[1]), (motion.t_s, torques[2]))),
+                 sympy.S.Zero)
     R, C = motion.release, motion.catch
     kernels = (
         kernel("psi", (lam, sigma, p), cs.psi, (n_c,), "psi",
@@ -227,13 +366,14 @@ def regrasp_module(name: str, motion: RegraspMotion, spec_hash: str = "0" * 64,
         kernel("dpsi_dlam", (lam, sigma, p), cs.dpsi, (n_c,), "dpsi",
                f"∂Ψ/∂λ (symbolic, through the motion's definitions). Shape (..., {n_c}).",
                cs.derivative_definitions),
-        kernel("torques", (lam, sigma, p), list(torques[0]) + list(torques[1]), (2, 3), "tau",
-               "Inverse-dynamics joint torques of the planned motion: row 0 release phase (bar held) at "
-               "t = λ t_r, row 1 interception at t = t_r + λ t_f. Shape (..., 2, 3)."),
-        kernel("reference", (lam, sigma, p), list(rel.q + rel.qd + rel.qdd) + list(inter.q + inter.qd + inter.qdd),
-               (2, 9), "ref",
-               "Planned joint motion (q1..3, qd1..3, qdd1..3): row 0 release phase at t = λ t_r, row 1 "
-               "interception at t = t_r + λ t_f. Shape (..., 2, 9)."),
+        kernel("torques", (lam, sigma, p), list(torques[0]) + list(torques[1]) + list(torques[2]), (3, n), "tau",
+               "Inverse-dynamics joint torques of the planned motion: row 0 release phase (object held) at "
+               "t = λ t_r, row 1 interception at t = t_r + λ t_f, row 2 stop (object held at ζ) at "
+               f"t = t_g + λ t_s. Shape (..., 3, {n})."),
+        kernel("reference", (lam, sigma, p), list(rel.q + rel.qd + rel.qdd) + list(inter.q + inter.qd + inter.qdd)
+               + list(stop.q + stop.qd + stop.qdd), (3, 3 * n), "ref",
+               f"Planned joint motion (q1..{n}, qd1..{n}, qdd1..{n}): row 0 release phase at t = λ t_r, row 1 "
+               f"interception at t = t_r + λ t_f, row 2 stop at t = t_g + λ t_s. Shape (..., 3, {3 * n})."),
         kernel("flight", (lam, sigma, p), list(motion.bar["pose"]) + list(motion.bar["vel"]), (6,), "bar",
                "The bar in free flight at t = t_r + λ t_f: centre (x, y), angle θ and their rates. "
                "Shape (..., 6)."),
@@ -245,17 +385,23 @@ def regrasp_module(name: str, motion: RegraspMotion, spec_hash: str = "0" * 64,
         kernel("catch_state", (sigma, p), list(C["q"] + C["qd"] + C["pose"] + C["vel"]), (12,), "catch",
                "Required state at the catch t_g: q, q̇, end-effector pose (x, y, φ) and velocity. "
                "Shape (..., 12)."),
-        kernel("goal_time", (sigma, p), [motion.t_g], (1,), "t_g", "Total time t_g = t_r + t_f. Shape (..., 1)."),
+        kernel("goal_time", (sigma, p), [motion.t_g], (1,), "t_g", "Catch time t_g = t_r + t_f. Shape (..., 1)."),
+        kernel("rest_time", (sigma, p), [motion.t_g + motion.t_s], (1,), "t_end",
+               "Time at rest t_g + t_s (the end of the stop phase). Shape (..., 1)."),
         kernel("effort_density", (lam, sigma, p), [effort], (1,), "effort",
                "Σ over phases of T_phase Σ_j (τ_j/τ_max,j)²: its integral over λ in [0, 1] is the effort "
-               "∫ Σ_j (τ_j/τ_max,j)² dt over [0, t_g]. Shape (..., 1)."),
+               "∫ Σ_j (τ_j/τ_max,j)² dt over [0, t_g + t_s]. Shape (..., 1)."),
+        kernel("clearance", (lam, sigma, p), link_gaps(motion, inter), (n,), "gap",
+               f"Gap [m] between each link's capsule and the flying object's capsule at t = t_r + λ t_f "
+               f"(the least endpoint-to-segment distance minus both radii). Shape (..., {n})."),
     )
     constants = {
         "SIGMA": motion.sigma_names(),
         "SIGMA_DOC": tuple(motion.sigma_doc),
         "CONSTRAINTS": cs.names,
         "PHASES": PHASES,
-        "TIME_MAP": "release: t = lam * t_r; intercept: t = t_r + lam * t_f; t_g = t_r + t_f",
+        "TIME_MAP": "release: t = lam * t_r; intercept: t = t_r + lam * t_f; stop: t = t_g + lam * t_s; "
+                    "t_g = t_r + t_f",
         "OPTIONS": {k: v for k, v in motion.options.items() if k != "limits"},
     }
     return KernelModule(

@@ -80,7 +80,8 @@ from ..dynamics.lagrange import ArmDynamics
 from ..spec.regrasp import RegraspTask  # plain data: the spec layer reads it
 from ..symbols import symbol
 
-PHASES = ("release", "intercept")
+PHASES = ("release", "intercept", "stop")
+CATCH_VELOCITIES = ("grasp", "centre")
 
 
 @dataclass(frozen=True)
@@ -135,6 +136,7 @@ class RegraspMotion:
     g: sympy.Expr
     t_r: sympy.Symbol
     t_f: sympy.Symbol
+    t_s: sympy.Symbol
     options: dict
 
     @property
@@ -238,7 +240,8 @@ def _gravity(arm, gravity):
 
 def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, release_degree: int = 5,
                    intercept_degree: int = 4, direction: int = 1, turns: int = 0,
-                   release_orientation: str = "solve", gravity: float = 9.81) -> RegraspMotion:
+                   release_orientation: str = "solve", gravity: float = 9.81,
+                   catch_velocity: str = "grasp") -> RegraspMotion:
     """The regrasp motion of a planar 3-R arm (:func:`gen.dynamics.planar_arm`) as
     definitions in ``(λ, σ, p)``.
 
@@ -249,11 +252,17 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
     (after ``q2_r``) as in the paper, where eq. (6) is then a binding tolerance constraint
     (``tol_release``) that uniform sampling meets rarely. ``gravity``: used only when the
     arm's gravity is inlined (otherwise the arm's parameter ``g`` is the flight's gravity too).
+    ``catch_velocity``: ``"grasp"`` (default) gives the hand at ``t_g`` the velocity of the
+    object's material point at the jaw centre (``v_c + ω × (p − c)``: no slip where the jaws
+    close) and measures ξ's velocity part there; ``"centre"`` follows the paper's eq. (2)
+    literally (the hand's origin moves with the object's centre, which leaves a slip
+    ``|ω| |ζ_xy|`` for ``ζ_xy ≠ 0``).
 
     σ, in order: ``q1_r, q2_r`` (release joints 1–2; and ``q3_r`` with ``"sample"``),
     ``q1_g, q2_g, q3_g`` (catch joints),
     ``w{j}_{k}`` (release coefficient of τ^k, joint j; k = 4…K), ``v{j}_{k}`` (interception
-    coefficients, k = 5…), ``t_r`` (release time), ``t_f`` (flight time); ``t_g = t_r + t_f``.
+    coefficients, k = 5…), ``t_r`` (release time), ``t_f`` (flight time), ``t_s`` (the stop
+    phase's duration); ``t_g = t_r + t_f``, the arm at rest at ``t_g + t_s``.
     """
     if arm.n != 3 or tuple(arm.fk_shape) != (3,):
         raise ValueError(f"regrasp_motion needs a planar 3-R arm (planar_arm with 3 links); got "
@@ -264,6 +273,8 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
         raise ValueError("direction must be +1 or −1")
     if release_orientation not in ("solve", "sample"):
         raise ValueError("release_orientation must be 'solve' or 'sample'")
+    if catch_velocity not in CATCH_VELOCITIES:
+        raise ValueError("catch_velocity must be 'grasp' or 'centre'")
     sampled = release_orientation == "sample"
     n = 3
     q_sym = arm.q
@@ -273,7 +284,10 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
     params = dict(arm.params)
     P = lambda name, value: _param(params, name, value)  # noqa: E731
     q0 = [P(f"q0_{j + 1}", task.q0[j]) for j in range(n)]
-    m_o, L_o = P("m_o", task.bar_mass), P("L_o", task.bar_length)
+    obj = task.object
+    seg, radius = obj.capsule
+    m_o, I_o = P("m_o", obj.mass), P("I_o", obj.inertia)
+    L_o, r_o, w_o = P("L_o", seg), P("r_o", radius), P("w_o", obj.width)
     zeta_x, zeta_y, zeta_th = (P(nm, v) for nm, v in zip(("zeta_x", "zeta_y", "zeta_th"), task.zeta))
     tau_max = [P(f"tau_max{j + 1}", task.tau_max[j]) for j in range(n)]
     q_min = [P(f"q_min{j + 1}", task.q_min[j]) for j in range(n)]
@@ -281,6 +295,8 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
     qd_max = [P(f"qd_max{j + 1}", task.qd_max[j]) for j in range(n)]
     y_floor = P("y_floor", task.floor)
     tol_release, tol_catch = P("tol_release", task.tol_release), P("tol_catch", task.tol_catch)
+    clearance, r_link, palm = P("clearance", task.clearance), P("r_link", task.link_radius), P("palm", task.palm)
+    a_sep, slip_max = P("a_sep", task.sep_margin), P("slip_max", task.slip_max)
 
     # ---- σ
     lam = symbol("lmbda")
@@ -289,15 +305,17 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
     q_g = tuple(symbol(f"q{j + 1}_g") for j in range(n))
     w = [[symbol(f"w{j + 1}_{k}") for k in range(4, release_degree + 1)] for j in range(n)]
     v = [[symbol(f"v{j + 1}_{k}") for k in range(5, intercept_degree + 1)] for j in range(n)]
-    t_r, t_f = symbol("t_r"), symbol("t_f")
-    sigma = released + q_g + tuple(s for row in w for s in row) + tuple(s for row in v for s in row) + (t_r, t_f)
+    t_r, t_f, t_s = symbol("t_r"), symbol("t_f"), symbol("t_s")
+    sigma = (released + q_g + tuple(s for row in w for s in row) + tuple(s for row in v for s in row)
+             + (t_r, t_f, t_s))
     sigma_doc = (tuple(f"release angle of joint {j + 1} [rad]" for j in range(len(released)))
                  + tuple(f"catch angle of joint {j + 1} [rad]" for j in range(n))
                  + tuple(f"release-phase coefficient of tau^{s.name.split('_')[1]}, joint {s.name[1]} [rad]"
                          for row in w for s in row)
                  + tuple(f"interception coefficient of tau^{s.name.split('_')[1]}, joint {s.name[1]} [rad]"
                          for row in v for s in row)
-                 + ("release time t_r [s]", "flight time t_f = t_g - t_r [s]"))
+                 + ("release time t_r [s]", "flight time t_f = t_g - t_r [s]",
+                    "stop time t_s: the arm and the object come to rest at t_g + t_s [s]"))
 
     taken = {s.name for s in params} | {s.name for s in sigma} | {lam.name} | {s.name for s in arm.q + arm.qd}
     D = _Defs(taken)
@@ -341,7 +359,12 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
     qd_r = D.vector("qd_r", sol)
 
     # ---- catch velocity: the bar's at t_g
-    vel_g = (vel_r[0], D.add("vg_y", vel_r[1] - g * t_f), vel_r[2])
+    # the hand's velocity at t_g: the object's material point at the jaw centre (no slip), or
+    # its centre (the paper's eq. (2)); ω × r = ω (−r_y, r_x) with r = p_g − c_g = −(dx, dy)
+    if catch_velocity == "grasp":
+        vel_g = (D.add("vg_x", vel_r[0] + vel_r[2] * dy), D.add("vg_y", vel_r[1] - g * t_f - vel_r[2] * dx), vel_r[2])
+    else:
+        vel_g = (vel_r[0], D.add("vg_y", vel_r[1] - g * t_f), vel_r[2])
     J_g = sympy.Matrix(3, 3, [D.add(f"Jg{i + 1}{j + 1}", at(jac[i, j], q_g)) for i in range(3) for j in range(3)])
     sol, _ = _solve3(J_g, vel_g)
     qd_g = D.vector("qd_g", sol)
@@ -361,13 +384,23 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
                                      [q_g[j], t_f * qd_g[j]], v[j])
         b.append([D.add(f"b{j + 1}_{k}", c) if 3 <= k < 5 else c for k, c in enumerate(coeffs)])
 
+    # ---- stop phase (τ = (t − t_g)/t_s): C² from the catch, at rest with q̈ = 0 at τ = 1.
+    # Q = c0 + c1 τ + c2 τ² + c3 τ³ + c4 τ⁴ with Q'(1) = Q''(1) = 0:
+    # c4 = (c1 + c2)/2, c3 = −c1 − 4 c2/3.
+    qdd_g = D.vector("qdd_g", [_poly(b[j], one, 2) / t_f ** 2 for j in range(n)])
+    c_stop = []
+    for j in range(n):
+        c0, c1, c2 = q_g[j], t_s * qd_g[j], t_s ** 2 * qdd_g[j] / 2
+        c_stop.append([c0, c1, c2, D.add(f"s{j + 1}_3", -c1 - 4 * c2 / 3), D.add(f"s{j + 1}_4", (c1 + c2) / 2)])
+
     # ---- the hand's state at both ends recomputed from the polynomials (event constraints)
     def hand_state(prefix, coeffs, T):
         qe = D.vector(f"{prefix}q", [_poly(c, one, 0) for c in coeffs])
         qde = D.vector(f"{prefix}qd", [_poly(c, one, 1) / T for c in coeffs])
+        qdde = D.vector(f"{prefix}qdd", [_poly(c, one, 2) / T ** 2 for c in coeffs])
         pose = D.vector(f"{prefix}p", [at(fk[i], qe) for i in range(3)])
         vel = D.vector(f"{prefix}v", [sum(at(jac[i, j], qe) * qde[j] for j in range(n)) for i in range(3)])
-        return {"q": qe, "qd": qde, "pose": pose, "vel": vel}
+        return {"q": qe, "qd": qde, "qdd": qdde, "pose": pose, "vel": vel}
 
     motion_release = hand_state("mr_", a, t_r)
     motion_catch = hand_state("mc_", b, t_f)
@@ -387,7 +420,7 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
     # ---- phase joint motions (λ-dependent)
     phases = []
     for name, coeffs, start, T, prefix in (("release", a, sympy.S.Zero, t_r, "r"),
-                                           ("intercept", b, t_r, t_f, "i")):
+                                           ("intercept", b, t_r, t_f, "i"), ("stop", c_stop, t_r + t_f, t_s, "s")):
         qs = [D.vector(f"{prefix}q{'d' * order}_", [_poly(c, lam, order) / T ** order for c in coeffs])
               for order in range(4)]
         phases.append(PhaseMotion(name, start, T, *qs))
@@ -396,9 +429,11 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
     def relative(hand_pose, hand_vel, obj_pose, obj_vel):
         phi = hand_pose[2]
         ex, ey = obj_pose[0] - hand_pose[0], obj_pose[1] - hand_pose[1]
+        # "grasp": the object's material point at the hand's origin, v_c + ω (−r_y, r_x), r = −(ex, ey)
+        vx, vy = ((obj_vel[0] + obj_vel[2] * ey, obj_vel[1] - obj_vel[2] * ex) if catch_velocity == "grasp"
+                  else (obj_vel[0], obj_vel[1]))
         return (sympy.cos(phi) * ex + sympy.sin(phi) * ey, -sympy.sin(phi) * ex + sympy.cos(phi) * ey,
-                obj_pose[2] - phi,
-                hand_vel[0] - obj_vel[0], hand_vel[1] - obj_vel[1], hand_vel[2] - obj_vel[2])
+                obj_pose[2] - phi, hand_vel[0] - vx, hand_vel[1] - vy, hand_vel[2] - obj_vel[2])
 
     iq, iqd = phases[1].q, phases[1].qd
     hand_pose = tuple(at(fk[i], iq) for i in range(3))
@@ -413,12 +448,14 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
         release={"q": q_r, "qd": qd_r, "qdd": qdd_r, "pose": pose_r, "vel": vel_r},
         catch={"q": q_g, "qd": qd_g, "pose": pose_g, "vel": vel_g, "bar_pose": bar_g},
         bar={"pose": bar_pose, "vel": bar_vel, "catch_pose": bar_catch_pose, "catch_vel": bar_catch_vel,
-             "mass": m_o, "length": L_o, "inertia": m_o * L_o ** 2 / 12},
+             "mass": m_o, "length": L_o, "inertia": I_o, "radius": r_o, "width": w_o, "shape": obj.shape},
         motion_release=motion_release, motion_catch=motion_catch,
-        xi=xi, xi_catch=xi_catch, zeta=zeta, g=g, t_r=t_r, t_f=t_f,
+        xi=xi, xi_catch=xi_catch, zeta=zeta, g=g, t_r=t_r, t_f=t_f, t_s=t_s,
         options={"release_degree": release_degree, "intercept_degree": intercept_degree,
                  "direction": direction, "turns": turns, "release_orientation": release_orientation,
+                 "catch_velocity": catch_velocity, "object": obj.shape,
                  "limits": {"tau_max": tuple(tau_max), "q_min": tuple(q_min), "q_max": tuple(q_max),
                             "qd_max": tuple(qd_max), "floor": y_floor, "tol_release": tol_release,
-                            "tol_catch": tol_catch}},
+                            "tol_catch": tol_catch, "clearance": clearance, "r_link": r_link, "palm": palm,
+                            "a_sep": a_sep, "slip_max": slip_max}},
     )

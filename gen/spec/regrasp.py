@@ -17,21 +17,22 @@ built from it by :func:`gen.pipeline.regrasp_kernel_module` with :func:`gen.regr
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 from .base import SpecBase, parameter_values, read_common
+from .objects import SHAPE_KEYS, SHAPES, GraspedObject
 
 # σ of regrasp_motion with its default options (3 joints, quintic release, quartic
 # interception, release orientation from the construction); tests/test_regrasp_cli.py checks
 # it against the generated SIGMA.
 SIGMA_NAMES = ("q1_r", "q2_r", "q1_g", "q2_g", "q3_g", "w1_4", "w1_5", "w2_4", "w2_5", "w3_4", "w3_5",
-               "t_r", "t_f")
+               "t_r", "t_f", "t_s")
 COSTS = ("time", "effort")
 LINK_KEYS = ("length", "mass", "com", "inertia", "viscous")
 N_JOINTS = 3
 _VECTORS = {"q0": N_JOINTS, "zeta": 3, "tau_max": N_JOINTS, "q_min": N_JOINTS, "q_max": N_JOINTS,
             "qd_max": N_JOINTS}
-_POSITIVE = ("tau_max", "qd_max", "tol_release", "tol_catch", "bar_mass", "bar_length")
+_POSITIVE = ("tau_max", "qd_max", "tol_release", "tol_catch", "clearance", "link_radius", "palm", "slip_max")
 
 
 @dataclass(frozen=True)
@@ -44,11 +45,17 @@ class RegraspTask:
     and the hand during the interception, stay above ``y = floor``). ``tol_release``: allowed
     |sin| of the angle between the last link and the release velocity; ``tol_catch``:
     allowed ‖ξ(t_g) − ζ‖ (metres, radians, m/s, rad/s mixed: the plain Euclidean norm, the
-    angle difference as ``2 sin(Δθ/2)``). ``bar_mass``/``bar_length``: the tossed bar.
+    angle difference as ``2 sin(Δθ/2)``). ``object``: the tossed object
+    (:class:`gen.spec.objects.GraspedObject`). Physical limits of the toss:
+    ``clearance`` [m] kept between the object's bounding capsule and every link (capsules
+    of radius ``link_radius`` [m]; the last link ends ``palm`` [m] behind the jaw centre) from
+    the release to the catch; ``sep_margin`` [m/s²]: the least acceleration of the object
+    away from the palm along the opening axis at the release; ``slip_max`` [m/s]: the largest
+    relative speed of the jaws' contact points and the object's material at the catch.
     """
 
     q0: tuple = (-1.2, 1.6, 0.6)
-    zeta: tuple = (0.0, 0.05, math.pi)
+    zeta: tuple = (0.0, 0.05, 0.0)
     tau_max: tuple = (40.0, 25.0, 8.0)
     q_min: tuple = (-2.6, 0.15, -2.6)
     q_max: tuple = (2.6, 2.6, 2.6)
@@ -56,8 +63,12 @@ class RegraspTask:
     floor: float = -0.6
     tol_release: float = 0.02
     tol_catch: float = 1e-3
-    bar_mass: float = 0.1
-    bar_length: float = 0.2
+    object: GraspedObject = GraspedObject()
+    clearance: float = 0.005
+    link_radius: float = 0.015
+    palm: float = 0.07
+    sep_margin: float = 0.1
+    slip_max: float = 0.02
 
 
 @dataclass(frozen=True)
@@ -111,9 +122,11 @@ def read_regrasp_spec(reader, data: dict, text: str) -> RegraspSpec:
 
 def read_regrasp(reader, value, path=("regrasp",)) -> RegraspProblem:
     body = reader.mapping(value, path, "a mapping with arm, task and box")
-    reader.check_keys(body, path, ("arm", "box"), ("task", "cost"), "regrasp")
+    reader.check_keys(body, path, ("arm", "box"), ("task", "object", "cost"), "regrasp")
     links, gravity = _read_arm(reader, body["arm"], path + ("arm",))
     task = _read_task(reader, body.get("task", {}), path + ("task",))
+    if "object" in body:
+        task = replace(task, object=_read_object(reader, body["object"], path + ("object",)))
     box = _read_box(reader, body["box"], path + ("box",))
     cost = reader.choice(body.get("cost", "time"), path + ("cost",), COSTS)
     return RegraspProblem(links, gravity, task, box, cost, reader.line(path))
@@ -145,7 +158,7 @@ def _read_arm(reader, value, path):
 
 def _read_task(reader, value, path) -> RegraspTask:
     task = reader.mapping(value, path, "a mapping of task values (RegraspTask fields)")
-    names = tuple(f.name for f in fields(RegraspTask))
+    names = tuple(f.name for f in fields(RegraspTask) if f.name != "object")
     reader.check_keys(task, path, (), names, "regrasp.task")
     values = {}
     for key, raw in task.items():
@@ -169,6 +182,25 @@ def _read_task(reader, value, path) -> RegraspTask:
             raise reader.error(path + ("q_max" if "q_max" in task else "q_min",),
                                f"q_min < q_max for joint {j + 1}", f"[{lo:g}, {hi:g}]")
     return result
+
+
+def _read_object(reader, value, path) -> GraspedObject:
+    """``object: {shape, mass, …}``: a catalogue object (:mod:`gen.spec.objects`)."""
+    body = reader.mapping(value, path, "a mapping {shape: bar|cylinder|box|sphere, mass, ...}")
+    if "shape" not in body:
+        raise reader.error(path, "a 'shape' key: one of " + ", ".join(SHAPES), "no shape")
+    shape = reader.choice(body["shape"], path + ("shape",), SHAPES)
+    keys = SHAPE_KEYS[shape]
+    reader.check_keys(body, path, ("shape",) + keys, (), f"regrasp.object ({shape})")
+    values = {}
+    for key in keys:
+        at = path + (key,)
+        if key == "size":
+            items = reader.sequence(body[key], at, "a list of 3 lengths [a (across the jaws), b (long axis), c]", 3)
+            values[key] = tuple(_positive(reader, x, at + (i,), "a box side") for i, x in enumerate(items))
+        else:
+            values[key] = _positive(reader, body[key], at, f"an object {key}")
+    return GraspedObject(shape=shape, **values)
 
 
 def _read_box(reader, value, path):

@@ -1,0 +1,79 @@
+"""Planar capsule geometry for the arm–object clearance, as sympy expressions (no numerics).
+
+    from gen.regrasp.geometry import chain_points, point_segment_distance2
+    points = chain_points(arm, q, palm)      # [(x, y)] joint 1, …, joint n, palm point
+    d2 = point_segment_distance2(p, a, b)   # squared distance of point p to segment [a, b]
+
+Links are capsules: segments between consecutive chain points, radius ``r_link``; the last
+link ends at the palm point, ``palm`` behind the jaw centre along the hand's x axis. The
+object is a capsule too (:mod:`gen.spec.objects`). Two capsules keep a gap ≥ c iff their
+segments keep a distance ≥ ``R = r_o + r_link + c``. In the plane the segment distance is
+the least of the four endpoint-to-segment distances *unless the segments cross*; a motion
+that starts uncrossed cannot cross without one endpoint distance passing through 0
+(continuity), so the four endpoint distances along the flight plus "uncrossed at the
+release" (:func:`uncrossed`) are equivalent to the segment distance along the flight.
+
+The clamp of the projection parameter is ``(|t| − |t − 1| + 1)/2`` (exact; ``Abs`` and its
+derivative ``sign`` print in every backend), so ∂/∂λ needs no ``Piecewise``.
+"""
+
+from __future__ import annotations
+
+import sympy
+
+EPS_SEGMENT = sympy.Float(1e-12)  # keeps a zero-length segment (a sphere) finite: t = 0
+
+
+def chain_points(arm, q, palm):
+    """``[(x, y)]``: the base (joint 1), joints 2…n and the palm point of a planar arm
+    (:func:`gen.dynamics.planar_arm`: link lengths ``l1…ln`` among its parameters, absolute
+    angles ``θ_i = q1 + … + qi``) at joint values ``q``; the last point lies ``palm`` behind
+    the tip along the last link."""
+    lengths = []
+    by_name = {s.name: s for s in arm.params}
+    for i in range(arm.n):
+        name = f"l{i + 1}"
+        if name not in by_name:
+            raise ValueError(f"the arm has no length parameter {name} (planar_arm geometry expected)")
+        lengths.append(by_name[name])
+    points = [(sympy.S.Zero, sympy.S.Zero)]
+    theta = sympy.S.Zero
+    x = y = sympy.S.Zero
+    for i in range(arm.n):
+        theta = theta + q[i]
+        length = lengths[i] - palm if i == arm.n - 1 else lengths[i]
+        x, y = x + length * sympy.cos(theta), y + length * sympy.sin(theta)
+        points.append((x, y))
+    return points
+
+
+def clamp01(t):
+    """``min(max(t, 0), 1)`` as ``(|t| − |t − 1| + 1)/2``."""
+    return (sympy.Abs(t) - sympy.Abs(t - 1) + 1) / 2
+
+
+def point_segment_distance2(p, a, b):
+    """Squared distance of point ``p`` to the segment ``[a, b]`` (2-tuples of expressions)."""
+    ux, uy = b[0] - a[0], b[1] - a[1]
+    wx, wy = p[0] - a[0], p[1] - a[1]
+    t = clamp01((wx * ux + wy * uy) / (ux ** 2 + uy ** 2 + EPS_SEGMENT))
+    return (wx - t * ux) ** 2 + (wy - t * uy) ** 2
+
+
+def object_ends(centre, theta, length):
+    """The ends ``c ± (L/2) (−sin θ, cos θ)`` of an object's segment (long axis along its y)."""
+    hx, hy = -length / 2 * sympy.sin(theta), length / 2 * sympy.cos(theta)
+    return (centre[0] + hx, centre[1] + hy), (centre[0] - hx, centre[1] - hy)
+
+
+def cross2(u, v):
+    return u[0] * v[1] - u[1] * v[0]
+
+
+def uncrossed(a, b, c, d):
+    """``max(s_c s_d, s_a s_b)``: ≥ 0 iff the segments ``[a, b]`` and ``[c, d]`` do not cross
+    (in general position), ``s_x`` the signed area of x against the other segment's line."""
+    u, v = (b[0] - a[0], b[1] - a[1]), (d[0] - c[0], d[1] - c[1])
+    p1 = cross2(u, (c[0] - a[0], c[1] - a[1])) * cross2(u, (d[0] - a[0], d[1] - a[1]))
+    p2 = cross2(v, (a[0] - c[0], a[1] - c[1])) * cross2(v, (b[0] - c[0], b[1] - c[1]))
+    return (p1 + p2 + sympy.Abs(p1 - p2)) / 2
