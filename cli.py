@@ -458,14 +458,12 @@ def cmd_regrasp(args) -> int:
               "section)", file=sys.stderr)
         return EXIT_BAD_INPUT
     folder, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
-    from gen.spec.regrasp import SIGMA_NAMES
-
     r = spec.regrasp
-    if tuple(k.SIGMA) != SIGMA_NAMES:
-        print(f"nhgen: {folder} has σ = {k.SIGMA}, not the spec's box entries {SIGMA_NAMES}", file=sys.stderr)
+    if tuple(k.SIGMA) != r.sigma_names:
+        print(f"nhgen: {folder} has σ = {k.SIGMA}, not the spec's box entries {r.sigma_names}", file=sys.stderr)
         return EXIT_FAILED
     p = np.array(list(k.PARAMS.values()), float)  # the spec's arm and task values (regenerated if stale)
-    overrides = {"p_feasible": args.p_feasible}
+    overrides = {"p_feasible": args.p_feasible, "smax": args.smax}
     if args.samples is not None:
         overrides["n_samples"] = args.samples
     from gen.planners.skip import SkipOptions, sample_count
@@ -494,7 +492,8 @@ def cmd_regrasp(args) -> int:
     def plot(path):
         from gen.planners.plot import plot_regrasp
 
-        plot_regrasp(k, sigma, p, path, f"{spec.name}: t_r = {t_r:.3f} s, t_g = {t_g:.3f} s")
+        plot_regrasp(k, sigma, p, path, f"{spec.name}: t_r = {t_r:.3f} s, t_g = {t_g:.3f} s, "
+                     f"at rest at {plan.extra['t_rest']:.3f} s")
 
     return _finish(args, plan, plot)
 
@@ -893,6 +892,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="use the dask.distributed scheduler at ADDRESS (tcp://host:8786) instead "
                             "(default: $NHGEN_SCHEDULER when set and --workers is not given)")
     where.add_argument("--serial", action="store_true", help="no dask: check every chunk in this process")
+    rg.add_argument("--smax", choices=("certified", "grid"), default="certified",
+                    help="the slope bound of the adaptive check: certified (interval arithmetic on the emitted "
+                         "dpsi_dlam, per lambda piece: cannot step over a violation; default) or grid (1.5 x the "
+                         "largest slope on 257 lambda: the heuristic)")
     rg.add_argument("--chunk-size", type=chunk_size, default=10_000, metavar="N",
                     help="samples per task, a multiple of 250 (default 10000); the result does not depend on it")
     rg.set_defaults(func=cmd_regrasp)

@@ -1,9 +1,10 @@
 """Regrasp feasibility checks per second: `python bench/regrasp.py [--quick]`.
 
-The regrasp3 module of tests/test_regrasp.py (planar 3-R arm, default RegraspTask) is built,
-rendered (numpy + casadi) into a temporary folder and loaded. N samples σ are drawn
-uniformly in the test's box Σ; a *check* is one σ evaluated on T uniform λ points in [0, 1]
-(all 43 constraints, both phases) and decided by ``max Ψ ≤ 0`` (NaN = infeasible).
+The regrasp3 module of tests/test_regrasp.py (planar 3-R arm, default RegraspTask: the
+example's) is built, rendered (numpy + casadi) into a temporary folder and loaded. N samples
+σ are drawn uniformly in the test's box Σ (the example's); a *check* is one σ evaluated on T
+uniform λ points in [0, 1] (all constraints — 80 since the physical ones and the stop phase
+— of the three phases) and decided by ``max Ψ ≤ 0`` (NaN = infeasible).
 
 - (a) numpy batched: the generated ``psi`` kernel with σ (B, 1, k) against λ (1, T, 1), in
   blocks of ``--block`` samples (bounds the (B, T, 43) temporaries, as skip.CHUNK does);
@@ -11,9 +12,11 @@ uniformly in the test's box Σ; a *check* is one σ evaluated on T uniform λ po
   ``psi.map(T)`` (serial map: all T points in one call; σ and p broadcast), plus the
   DM → numpy conversion and the max; (b') the same point by point (T calls per sample, on
   the first 20 samples only) is printed for reference, not used in the ratio;
-- (c) SKIP's ``adaptive_check`` (Algorithm 2, eps_p = 1e-3) on the same samples: total
-  (with the slope bound S_max from ``dpsi_dlam`` on its 257-point grid) and stepping only
-  (S_max precomputed).
+- (c) SKIP's ``adaptive_check`` (Algorithm 2, eps_p = 1e-3) on the same samples with the
+  heuristic S_max (``smax="grid"``: 1.5 × ``dpsi_dlam``'s maximum on 257 λ): total and
+  stepping only (S_max precomputed); (c2) the same with the certified S_max
+  (``smax="certified"``: interval arithmetic on ``dpsi_dlam``, 256 λ pieces): total and
+  stepping only; and how tight each bound is: its ratio to the largest |∂Ψ/∂λ| on 20 000 λ.
 
 With ``--compiled`` (issue 16, point 9) also, on one thread:
 
@@ -43,15 +46,15 @@ import casadi as ca  # noqa: E402
 
 from gen.dynamics import Link, planar_arm  # noqa: E402
 from gen.emit import render_files, render_module, write_tree_atomic  # noqa: E402
-from gen.planners.skip import adaptive_check, slope_bound  # noqa: E402
+from gen.planners.skip import adaptive_check, certified_slope_bound, slope_bound  # noqa: E402
 from gen.regrasp import RegraspTask, regrasp_module, regrasp_motion  # noqa: E402
 from gen.runtime import load_kernels  # noqa: E402
 
 # the arm, task and box Σ of tests/test_regrasp.py
 LINKS = [Link(0.40, 2.0, 0.20, 0.030, 0.05), Link(0.35, 1.5, 0.17, 0.020, 0.05),
          Link(0.15, 0.5, 0.07, 0.002, 0.02)]
-LOWER = np.array([-1.5, 0.3, -1.5, 0.3, -2.0] + [-3.0] * 6 + [0.4, 0.25])
-UPPER = np.array([0.5, 2.2, 0.5, 2.2, 2.0] + [3.0] * 6 + [1.0, 0.6])
+LOWER = np.array([-1.0, 0.3, -1.2, 0.3, -2.0, -3.0, -3.0, -3.0, -3.0, -3.0, -3.0, 0.4, 0.25, 0.2])
+UPPER = np.array([0.5, 2.2, 0.5, 2.2, 2.0, 3.0, 1.0, 3.0, 3.0, 3.0, 3.0, 1.0, 0.5, 0.5])
 EPS_P = 1e-3
 
 
@@ -214,10 +217,20 @@ def main(argv=None):
     t_np, ok_np = best_of(lambda: numpy_checks(k, sigma, lam, p, args.block), reps)
     t_ca, ok_ca = best_of(lambda: casadi_checks(f_map, sigma, lam_row, p), max(1, min(reps, 3)))
     assert np.array_equal(ok_np, dense_ok) and np.array_equal(ok_ca, dense_ok)
-    t_skip, check = best_of(lambda: adaptive_check(k, sigma, p, EPS_P), max(1, min(reps, 3)))
+    t_skip, check = best_of(lambda: adaptive_check(k, sigma, p, EPS_P, smax="grid"), max(1, min(reps, 3)))
     s_max = slope_bound(k, sigma, p)
     t_step, check2 = best_of(lambda: adaptive_check(k, sigma, p, EPS_P, s_max=s_max), max(1, min(reps, 3)))
     assert np.array_equal(check.feasible, check2.feasible)
+    t_cert, check_cert = best_of(lambda: adaptive_check(k, sigma, p, EPS_P, smax="certified"), max(1, min(reps, 3)))
+    bounds = certified_slope_bound(k, sigma, p)
+    t_cstep, check_cert2 = best_of(lambda: adaptive_check(k, sigma, p, EPS_P, s_max=bounds), max(1, min(reps, 3)))
+    assert np.array_equal(check_cert.feasible, check_cert2.feasible)
+    # tightness: each bound against the largest slope on 20 000 λ (first 100 samples)
+    n_t = min(N, 100)
+    dense_slopes = np.array([np.abs(k.dpsi_dlam(np.linspace(0, 1, 20_000)[:, None], s, p)).max() for s in sigma[:n_t]])
+    fin = np.isfinite(dense_slopes)
+    tight_grid = np.median(s_max[:n_t][fin] / dense_slopes[fin])
+    tight_cert = np.median(bounds[:n_t].max(axis=1)[fin] / dense_slopes[fin])
     n_pt = min(N, 20)
     t_pt, ok_pt = best_of(lambda: casadi_point_checks(kc.psi, sigma[:n_pt], lam, p), 1)
     assert np.array_equal(ok_pt, dense_ok[:n_pt])
@@ -227,11 +240,15 @@ def main(argv=None):
             ("(c) SKIP adaptive_check (with S_max)", t_skip,
              f"{check.feasible.sum()} feasible, {check.evaluations} psi pts, mean {check.steps.mean():.0f} steps"),
             ("(c') adaptive_check, S_max given", t_step, "stepping only"),
+            ("(c2) adaptive_check, certified S_max", t_cert,
+             f"{check_cert.feasible.sum()} feasible, {check_cert.evaluations} psi pts, "
+             f"mean {check_cert.steps.mean():.0f} steps"),
+            ("(c2') certified, bounds given", t_cstep, "stepping only"),
             ("(b') casadi point by point (reference)", t_pt * N / n_pt, f"first {n_pt} samples, scaled to N")]
     if args.compiled:
         t_c, ok_c = best_of(lambda: numpy_checks(k1, sigma, lam, p, args.block), reps)
         t_buf, ok_buf = best_of(lambda: casadi_buffer_checks(f_ext_map, sigma, lam_row, p), max(1, min(reps, 3)))
-        t_cskip, check_c = best_of(lambda: adaptive_check(k1, sigma, p, EPS_P), max(1, min(reps, 3)))
+        t_cskip, check_c = best_of(lambda: adaptive_check(k1, sigma, p, EPS_P, smax="grid"), max(1, min(reps, 3)))
         assert np.array_equal(ok_c, dense_ok) and np.array_equal(ok_buf, dense_ok)
         rows += [("(d) compiled C backend psi, N x T, 1 thread", t_c, f"{ok_c.sum()} feasible"),
                  ("(d') SKIP adaptive_check on (d)", t_cskip,
@@ -249,6 +266,11 @@ def main(argv=None):
     dense_not_acc = int(np.sum(~check.feasible & dense_ok))
     print(f"SKIP vs dense T-grid decisions: {acc_not_dense} accepted-but-dense-infeasible, "
           f"{dense_not_acc} dense-feasible-but-rejected (margin eps_p = {EPS_P}), gave up {check.gave_up}")
+    print(f"certified vs dense T-grid: {int(np.sum(check_cert.feasible & ~dense_ok))} accepted-but-dense-infeasible, "
+          f"{int(np.sum(~check_cert.feasible & dense_ok))} dense-feasible-but-rejected, gave up {check_cert.gave_up}; "
+          f"(c2)/(c) time = {t_cert / t_skip:.2f}x")
+    print(f"S_max tightness (median over {n_t} samples, bound / max |dPsi/dlam| on 20000 lambda): "
+          f"grid {tight_grid:.2f} (below 1 = not a bound), certified (largest piece) {tight_cert:.2f}")
     if args.compiled:
         r_b, r_e = t_ca / t_c, t_buf / t_c
         print(f"compiled Psi checks: (d)/(b) = {r_b:.1f}x (target >= 50x: {'met' if r_b >= 50 else 'NOT met'}); "

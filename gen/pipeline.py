@@ -73,7 +73,7 @@ def regrasp_kernel_module(spec, progress=None, force=False):
     say(f"deriving the dynamics of a planar {len(r.links)}-R arm")
     arm = planar_arm([Link(*link) for link in r.links], gravity=r.gravity)
     say("building the regrasp motion and its constraints")
-    motion = regrasp_motion(arm, r.task)
+    motion = regrasp_motion(arm, r.task, **r.options)  # σ's layout: r.sigma_names
     try:
         return regrasp_module(spec.name, motion, spec_hash(spec.source_text), spec.description or None), ()
     except NameClash as clash:

@@ -540,3 +540,40 @@ def test_skip_planner_does_not_import_sympy():
     import sys
     code = "import sys; import gen.planners.skip; assert 'sympy' not in sys.modules, 'sympy imported'"
     subprocess.run([sys.executable, "-c", code], cwd=str(__import__("conftest").ROOT), check=True)
+
+
+def test_a_four_link_arm_meets_the_release_and_catch_by_construction(tmp_path):
+    """A planar 4-R arm: σ's layout gains the free rates of joint 1 (release and catch); the
+    hand's release velocity, recomputed from q̇ with a closed-form planar Jacobian, is
+    parallel to the last link (eq. (6)), and the catch holds."""
+    links = LINKS[:2] + [Link(0.2, 1.0, 0.1, 0.01, 0.03), Link(0.12, 0.5, 0.06, 0.002, 0.02)]
+    task = RegraspTask(q0=(-1.2, 1.2, 0.6, 0.4), tau_max=(40, 30, 15, 8), q_min=(-2.6, 0.1, -2.6, -2.6),
+                       q_max=(2.6,) * 4, qd_max=(8, 10, 12, 15))
+    motion = regrasp_motion(planar_arm(links), task)
+    from gen.spec.regrasp import sigma_layout
+
+    assert motion.sigma_names() == sigma_layout(4) and "qd1_r" in motion.sigma_names()
+    write_tree_atomic(tmp_path / "rg4", {"numpy_kernels.py": render_module(regrasp_module("rg4", motion), "numpy")})
+    k = load_kernels(tmp_path / "rg4")
+    rng = np.random.default_rng(21)
+    box = {"q1_r": (-1, 0.5), "q2_r": (0.3, 2.2), "q3_r": (-1, 1), "q1_g": (-1.2, 0.5), "q2_g": (0.3, 2.2),
+           "q3_g": (-1.5, 1.5), "q4_g": (-1.5, 1.5), "qd1_r": (-1, 1), "qd1_g": (-1, 1), "t_r": (0.4, 1.0),
+           "t_f": (0.25, 0.5), "t_s": (0.2, 0.5)}
+    lo, hi = zip(*[box.get(name, (-3.0, 3.0)) for name in k.SIGMA])
+    sigma = rng.uniform(lo, hi, (100, len(lo)))
+    names = list(k.CONSTRAINTS)
+    values = k.psi(np.full((100, 1), 0.5), sigma)
+    ok = np.all(np.isfinite(values), axis=-1)
+    assert ok.mean() > 0.9
+    for event in ("event.release_parallel", "event.catch", "event.catch_slip1"):
+        np.testing.assert_allclose(values[ok, names.index(event)], -1.0, atol=1e-8)
+    P = dict(k.PARAMS)
+    lengths = np.array([P[f"l{j}"] for j in (1, 2, 3, 4)])
+    rs = k.release_state(sigma)[ok]                       # q (4), q̇ (4), pose (3), velocity (3)
+    np.testing.assert_array_equal(rs[:, 4], sigma[ok, list(k.SIGMA).index("qd1_r")])
+    th, thd = np.cumsum(rs[:, :4], axis=1), np.cumsum(rs[:, 4:8], axis=1)
+    v = np.stack([-(lengths * np.sin(th) * thd).sum(1), (lengths * np.cos(th) * thd).sum(1)], 1)
+    np.testing.assert_allclose(v, rs[:, 11:13], rtol=1e-9, atol=1e-9)
+    cross = np.cos(th[:, 3]) * v[:, 1] - np.sin(th[:, 3]) * v[:, 0]
+    np.testing.assert_allclose(cross, 0.0, atol=1e-9)
+    assert k.torques(np.full((3, 1), 0.5), sigma[0]).shape == (3, 3, 4)

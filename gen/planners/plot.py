@@ -138,47 +138,89 @@ def plot_plan(t, x, names, path, title="", interval=None, k=None, chart=None) ->
 
 
 def regrasp_frames(k, sigma, p, n_frames):
-    """Stroboscopic frames ``(t, joints (4, 2), bar ends (2, 2) or None)`` of a regrasp plan."""
+    """Stroboscopic frames ``(t, joints (n + 1, 2), object ends (2, 2), phase)`` of a regrasp
+    plan over ``[0, t_g + t_s]`` (phase 0 release, 1 flight, 2 stop)."""
     P = dict(zip(k.PARAMS, p))
-    lengths = np.array([P["l1"], P["l2"], P["l3"]])
-    t_r, t_f = float(sigma[-2]), float(sigma[-1])
+    names = list(k.SIGMA)
+    n = k.reference(np.zeros(1), sigma, p).shape[-1] // 3
+    lengths = np.array([P[f"l{j + 1}"] for j in range(n)])
+    t_r, t_f = float(sigma[names.index("t_r")]), float(sigma[names.index("t_f")])
+    t_s = float(sigma[names.index("t_s")]) if "t_s" in names else 0.0
+    zeta = np.array([P["zeta_x"], P["zeta_y"]])
     frames = []
-    for t in np.linspace(0.0, t_r + t_f, n_frames):
-        phase, lam = (0, t / t_r) if t < t_r else (1, (t - t_r) / t_f)
-        q = k.reference(np.array([lam]), sigma, p)[phase, :3]
+    for t in np.linspace(0.0, t_r + t_f + t_s, n_frames):
+        phase, lam = ((0, t / t_r) if t < t_r else (1, (t - t_r) / t_f) if t <= t_r + t_f or t_s == 0
+                      else (2, (t - t_r - t_f) / t_s))
+        q = k.reference(np.array([lam]), sigma, p)[phase, :n]
         angles = np.cumsum(q)
         joints = np.vstack([[0.0, 0.0], np.cumsum(lengths[:, None] * np.stack([np.cos(angles), np.sin(angles)], 1), 0)])
-        if phase == 0:  # held: centre at the end effector, long axis along its y axis
-            centre, theta = joints[-1], angles[-1]
-        else:
+        phi = angles[-1]
+        if phase == 0:  # held at the jaw centre, long axis along the hand's y axis
+            centre, theta = joints[-1], phi
+        elif phase == 1:
             bar = k.flight(np.array([lam]), sigma, p)
             centre, theta = bar[:2], bar[2]
+        else:           # held at ζ
+            c, s_ = np.cos(phi), np.sin(phi)
+            centre, theta = joints[-1] + np.array([c * zeta[0] - s_ * zeta[1], s_ * zeta[0] + c * zeta[1]]), \
+                phi + P["zeta_th"]
         half = P["L_o"] / 2 * np.array([-np.sin(theta), np.cos(theta)])
         frames.append((t, joints, np.stack([centre - half, centre + half]), phase))
     return frames
 
 
-def plot_regrasp(k, sigma, p, path, title, n_frames=12):
-    """Write a PNG of the arm and the bar at ``n_frames`` instants of a regrasp plan."""
+def regrasp_clearance(k, sigma, p, points=400):
+    """``(t (points,), gaps (points, n))``: each link's capsule gap to the flying object over
+    ``[t_r, t_g]`` (the ``clearance`` kernel), or None for a module without it."""
+    if not hasattr(k, "clearance"):
+        return None
+    names = list(k.SIGMA)
+    t_r, t_f = float(sigma[names.index("t_r")]), float(sigma[names.index("t_f")])
+    lam = np.linspace(0.0, 1.0, points)
+    return t_r + lam * t_f, k.clearance(lam[:, None], sigma, p)
+
+
+def plot_regrasp(k, sigma, p, path, title, n_frames=14):
+    """Write a PNG of a regrasp plan: the arm and the object (its capsule's width) at
+    ``n_frames`` instants, and beside it each link's clearance to the object in flight."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 6))
+    P = dict(zip(k.PARAMS, p))
+    gaps = regrasp_clearance(k, sigma, p)
+    fig, axes = plt.subplots(1, 2 if gaps is not None else 1, figsize=(12 if gaps is not None else 7, 6),
+                             gridspec_kw={"width_ratios": [1.3, 1]} if gaps is not None else None)
+    ax = axes[0] if gaps is not None else axes
     frames = regrasp_frames(k, sigma, p, n_frames)
     cmap = plt.get_cmap("viridis")
+    # line widths in points from metres: the axes are equal, so one scale serves
     for i, (t, joints, bar, phase) in enumerate(frames):
         color = cmap(i / max(1, len(frames) - 1))
         ax.plot(joints[:, 0], joints[:, 1], "-o", color=color, lw=2, ms=3, alpha=0.8,
                 label=f"t = {t:.2f} s" if i in (0, len(frames) - 1) else None)
-        ax.plot(bar[:, 0], bar[:, 1], "-", color="crimson" if phase else "black", lw=3, alpha=0.8)
-    ax.axhline(dict(zip(k.PARAMS, p))["y_floor"], color="gray", ls="--", lw=1, label="floor")
+        ax.plot(bar[:, 0], bar[:, 1], "-", color=("black", "crimson", "tab:blue")[phase], lw=3, alpha=0.8,
+                solid_capstyle="round")
+    ax.axhline(P["y_floor"], color="gray", ls="--", lw=1, label="floor")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(title + "\n(bar: black held, red in flight)")
+    ax.set_title("arm and object (black: held, red: in flight, blue: held at ζ while stopping)", fontsize=9)
     ax.legend(loc="best", fontsize=8)
+    if gaps is not None:
+        t, g = gaps
+        side = axes[1]
+        for j in range(g.shape[1]):
+            side.plot(t, 1e3 * g[:, j], lw=1.5, label=f"link {j + 1}")
+        side.axhline(1e3 * P["clearance"], color="tab:red", ls="--", lw=1, label="required clearance")
+        side.set_xlabel("t [s] (release to catch)")
+        side.set_ylabel("capsule gap to the object [mm]")
+        side.set_ylim(bottom=0.0)
+        side.set_title(f"clearance in flight: least {1e3 * g.min():.1f} mm", fontsize=9)
+        side.grid(alpha=0.3)
+        side.legend(loc="best", fontsize=8)
+    fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)

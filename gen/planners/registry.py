@@ -145,6 +145,7 @@ class SkipPlanner:
                 "t_r": t_r, "t_f": t_f, "t_g": t_r + t_f, "t_s": t_s, "t_rest": t_r + t_f + t_s,
                 "n_samples": result.n_samples, "n_feasible": result.n_feasible,
                 "start_cost": float(result.start_cost), "iterations": result.iterations, "stop": result.stop,
+                "smax": options.get("overrides", {}).get("smax", "certified"),
                 "message": result.message,
                 "box": {name: list(b) for name, b in zip(names, options.get("box", zip(x0, xf)))},
                 "params": dict(zip(kernels.PARAMS, np.asarray(p, float).tolist()))}
@@ -153,6 +154,9 @@ class SkipPlanner:
         lines.append(f"  t_r = {t_r:.6g} s, t_g = {t_r + t_f:.6g} s, at rest at {t_r + t_f + t_s:.6g} s, "
                      f"cost ({cost}) = {result.cost:.6g}")
         lines.append(f"  N = {result.n_samples} samples, {result.n_feasible} feasible; {result.message}")
+        smax = options.get("overrides", {}).get("smax", "certified")
+        lines.append(f"  S_max: {smax}; {result.stats.get('mean_steps', 0.0):.1f} adaptive steps per sample "
+                     f"(at most {result.stats.get('max_steps', 0)})")
         durations = [t_r, t_f] + ([t_s] if "t_s" in names else [])  # release, flight, stop
         return Plan("skip", durations=durations, inputs=[[] for _ in durations], planning_s=planning,
                     simulation_s=None, extra=data, summary_lines=lines, raw=result)

@@ -27,11 +27,17 @@ every case (tests/test_sweep.py, tests/test_sweep_cluster.py).
 when ``Ψ_λ > −ε_p`` (or Ψ is not finite); otherwise step ``Δλ = −Ψ_λ/S_max`` (the last step
 is clamped to land on ``λ = 1``, which is checked too). If ``S_max`` bounds ``|∂Ψ_i/∂λ|`` on
 [0, 1], no Ψ_i can reach 0 inside a step, so an accepted σ is feasible for all λ — and
-keeps the margin ε_p at every checked λ. ``S_max`` (:func:`slope_bound`, per sample as in
-the paper's line 3) is ``slope_safety × max |∂Ψ_i/∂λ|`` over a uniform grid of
-``slope_grid`` λ values from the emitted derivative kernel; the default factor 1.5 on a
-257-point grid is a heuristic (the grid maximum misses the true one by
-``≤ h²/8 · max|Ψ''|``); the tests confirm every accepted σ on 10⁴ uniform λ per phase. All
+keeps the margin ε_p at every checked λ. Two slope bounds (``smax``):
+
+- ``"certified"`` (default; :func:`certified_slope_bound`): the paper's eq. (16) by
+  enclosure — the emitted ``dpsi_dlam`` code run on intervals (:mod:`gen.planners.interval`)
+  gives, per sample, a bound of ``max_i |∂Ψ_i/∂λ|`` on each of ``PIECES`` λ pieces that
+  holds for *every* λ of the piece; a step (:func:`_certified_step`) uses the largest bound of
+  the pieces it covers, so no Ψ_i can climb the margin ``−Ψ_λ`` inside it: an accepted σ is
+  feasible for all λ ∈ [0, 1], not only on a grid.
+- ``"grid"`` (:func:`slope_bound`): ``slope_safety × max |∂Ψ_i/∂λ|`` over a uniform grid of
+  ``slope_grid`` λ values; the default factor 1.5 on a 257-point grid is a heuristic (the
+  grid maximum misses the true one by ``≤ h²/8 · max|Ψ''|``). All
 samples of a batch (a chunk) are stepped together: one kernel call per step for the whole
 batch, so a chunk costs about (its slowest sample's steps) × (one call's fixed cost) plus
 its points — small chunks pay the fixed cost more often. A sample still
@@ -81,7 +87,8 @@ class SkipOptions:
 
     ``p_max`` [0.99] requested success probability; ``p_feasible`` [0.01] stated lower bound
     on the feasible fraction of Σ; ``n_samples`` [None] overrides N; ``eps_p`` [1e-3]
-    constraint margin; ``slope_grid`` [257], ``slope_safety`` [1.5] for S_max;
+    constraint margin; ``smax`` ["certified"] or "grid" (module docstring); ``slope_grid``
+    [257], ``slope_safety`` [1.5] for the grid S_max;
     ``max_steps`` [20000] adaptive steps per sample; ``eps_g`` [1e-3] gradient tolerance (in
     normalised coordinates); ``step`` [0.05] γ; ``backtrack`` [4] step halvings before the
     descent stops at a constraint (0: the paper's rule); ``max_iterations`` [200];
@@ -206,6 +213,24 @@ def _enclosure(f, sigma, lam_lo, lam_hi, params):
     return out
 
 
+def _numpy_source(kernels):
+    """The numpy module whose emitted code the interval evaluator runs: ``kernels`` itself, or
+    the numpy module of the same folder (a compiled module's sibling)."""
+    if hasattr(kernels, "_dpsi_dlam_block"):
+        return kernels
+    source = getattr(kernels, "__file__", None)
+    if source is not None:
+        from pathlib import Path
+
+        from gen.runtime import load_kernels
+
+        folder = Path(source).parent
+        if (folder / "numpy_kernels.py").is_file():
+            return load_kernels(folder, "numpy")
+    raise ValueError("the certified S_max runs the numpy kernels' emitted dpsi_dlam on intervals, and "
+                     f"{getattr(kernels, '__name__', kernels)!r} has none beside it; use smax='grid'")
+
+
 def certified_slope_bound(kernels, sigma, p=None, pieces: int = PIECES, refine: int = REFINE) -> np.ndarray:
     """Per-sample, per-piece bounds ``S[b, m] ≥ max_i sup |∂Ψ_i/∂λ|`` over
     ``λ ∈ [m/pieces, (m+1)/pieces]`` (B, pieces): the emitted ``dpsi_dlam`` block run on
@@ -220,7 +245,7 @@ def certified_slope_bound(kernels, sigma, p=None, pieces: int = PIECES, refine: 
 
     sigma = np.atleast_2d(np.asarray(sigma, float))
     B, k = sigma.shape
-    f = interval_kernel(kernels, "dpsi_dlam")
+    f = interval_kernel(_numpy_source(kernels), "dpsi_dlam")
     params = tuple(kernels.PARAMS.values()) if p is None else tuple(float(v) for v in np.asarray(p, float))
     # rows: (sample, piece); each row's interval is [lo, lo + width]
     owner = np.arange(B * pieces)

@@ -16,11 +16,22 @@ slope bound ``S_max`` serve all of them (the paper's eq. (14): ``Ψ_λ = max_i �
   ``qd{j}_max/min``: ``±q̇_j/q̇_max,j − 1``; ``bar_end{1,2}_floor``: ``(y_floor − y_end)/L_o``
   for both ends of the bar (held, then flying); ``hand_floor`` (interception):
   ``(y_floor − y_ee)/L_o``.
+- the interception, physical clearance (:mod:`gen.regrasp.geometry`): ``clear_<piece>``:
+  ``(R² − d²)/(L_o + 2 r_o)²`` for each endpoint-to-segment distance ``d`` between the flying
+  object's bounding capsule and a link capsule (the last link ending ``palm`` behind the
+  jaw centre), ``R = r_o + r_link + clearance``.
+- the stop phase (``stop`` at ``t = t_g + λ t_s``): torques with the object held at ζ, joint
+  and speed limits, both object ends and the hand above the floor.
 - events (functions of σ only, constant in λ, ``∂/∂λ = 0``):
   ``release_parallel``: ``sin²α/tol_release² − 1``, α the angle between the last link and
   the hand's velocity at ``t_r`` (the paper's eq. (6)); ``catch``: ``‖ξ(t_g) − ζ‖²/tol_catch² − 1``
   (the paper's eq. (5)), the angle part as ``2 − 2 cos Δθ``. Both are recomputed from the
   polynomials (FK at the phase ends), not taken from the construction that satisfies them.
+  ``release_separation``: ``(a_sep − ρ̈_x)/g``, ρ̈_x the object's acceleration away from the
+  palm along the opening axis at ``t_r`` (:func:`release_separation`); ``catch_slip{1,2}``:
+  ``|Δv_k|²/slip_max² − 1`` at the two jaw contacts (:func:`catch_slip`);
+  ``uncrossed_link{j}``: the object's and link j's segments do not cross at the release
+  (with the endpoint distances along the flight this makes the segment distance ≥ R).
 
 ``∂Ψ/∂λ`` is derived symbolically by forward differentiation through the ordered
 definitions (:func:`lambda_derivative`): each λ-dependent definition ``s`` gets
@@ -54,6 +65,7 @@ class ConstraintSet:
     definitions: tuple
     derivative_definitions: tuple
     lam: sympy.Symbol
+    torques: tuple = ()
 
 
 def inverse_dynamics(arm, q, qd, qdd, payload=None) -> sympy.Matrix:
@@ -145,7 +157,7 @@ def held_object_pose(motion: RegraspMotion, q, offset=True):
             phi + zth)
 
 
-def _phase_constraints(motion: RegraspMotion, phase, torque):
+def _phase_constraints(motion: RegraspMotion, phase, torque, hoist=None):
     lim = motion.options["limits"]
     fk = motion.arm.fk
     at = lambda e: e.xreplace(dict(zip(motion.arm.q, phase.q)))  # noqa: E731
@@ -174,13 +186,15 @@ def _phase_constraints(motion: RegraspMotion, phase, torque):
     if phase.name != "release":
         out.append(("hand_floor", (lim["floor"] - at(fk[1])) / scale))
     if phase.name == "intercept":
-        out += clearance_constraints(motion, phase)
+        out += clearance_constraints(motion, phase, hoist)
     return [(f"{phase.name}.{name}", e) for name, e in out]
 
 
-def _capsule_pieces(motion: RegraspMotion, q, centre, theta):
+def _capsule_pieces(motion: RegraspMotion, q, centre, theta, hoist=None):
     """The squared endpoint-to-segment distances between the links at ``q`` and the object
-    at ``(centre, θ)``: ``[(link j or None, name, d²)]``; see :mod:`gen.regrasp.geometry`."""
+    at ``(centre, θ)``: ``[(link j, name, d²)]``; see :mod:`gen.regrasp.geometry`.
+    ``hoist(name)`` → a function making an expression a named definition (or None)."""
+    h = (lambda name: None) if hoist is None else hoist
     lim = motion.options["limits"]
     points = chain_points(motion.arm, q, lim["palm"])
     ends = object_ends(centre, theta, motion.bar["length"])
@@ -189,15 +203,16 @@ def _capsule_pieces(motion: RegraspMotion, q, centre, theta):
     for j in range(motion.arm.n):
         seg = (points[j], points[j + 1])
         for k, end in enumerate(ends[:1] if sphere else ends):
-            pieces.append((j, f"link{j + 1}_end{k + 1}", point_segment_distance2(end, *seg)))
+            name = f"link{j + 1}_end{k + 1}"
+            pieces.append((j, name, point_segment_distance2(end, *seg, h(name))))
     if not sphere:
         labels = ["base"] + [f"joint{i + 2}" for i in range(motion.arm.n - 1)] + ["palm"]
         for i, (label, point) in enumerate(zip(labels, points)):  # each chain point once
-            pieces.append((min(i, motion.arm.n - 1), label, point_segment_distance2(point, *ends)))
+            pieces.append((min(i, motion.arm.n - 1), label, point_segment_distance2(point, *ends, h(label))))
     return pieces
 
 
-def clearance_constraints(motion: RegraspMotion, phase):
+def clearance_constraints(motion: RegraspMotion, phase, hoist=None):
     """``clear_<piece>``: ``(R² − d²)/(L_o + 2 r_o)²`` for every endpoint-to-segment piece
     between the links (capsules of radius ``r_link``) and the flying object (its capsule),
     ``R = r_o + r_link + clearance``. Squared, so that ∂/∂λ has no ``1/d`` (whose enclosure
@@ -207,28 +222,41 @@ def clearance_constraints(motion: RegraspMotion, phase):
     scale = object_scale(motion)
     pose = motion.bar["pose"]
     return [(f"clear_{name}", (R ** 2 - d2) / scale ** 2)
-            for _, name, d2 in _capsule_pieces(motion, phase.q, pose[:2], pose[2])]
+            for _, name, d2 in _capsule_pieces(motion, phase.q, pose[:2], pose[2], hoist)]
 
 
 def link_gaps(motion: RegraspMotion, phase):
     """Per link, the gap between its capsule and the flying object's: ``min d − r_o − r_link``
-    (a plotting output; min as ``(a + b − |a − b|)/2``)."""
+    (a plotting output; min as ``(a + b − |a − b|)/2``). Returns ``(definitions, gaps)``: the
+    squared distances and projection parameters are definitions ``gap_*`` (``Abs`` of symbols
+    is cheap to build; of the expanded expressions it is not)."""
     lim = motion.options["limits"]
     pose = motion.bar["pose"]
     points = chain_points(motion.arm, phase.q, lim["palm"])
     ends = object_ends(pose[:2], pose[2], motion.bar["length"])
+    defs = []
+
+    def named(name, expr):
+        sym = symbol(name)
+        defs.append((sym, expr))
+        return sym
+
     gaps = []
     for j in range(motion.arm.n):
         seg = (points[j], points[j + 1])
-        values = [point_segment_distance2(ends[0], *seg)]
+        pairs = [(ends[0], seg)]
         if motion.bar["shape"] != "sphere":  # the other end, and both ends of the link against the object
-            values += [point_segment_distance2(ends[1], *seg), point_segment_distance2(points[j], *ends),
-                       point_segment_distance2(points[j + 1], *ends)]
+            pairs += [(ends[1], seg), (points[j], ends), (points[j + 1], ends)]
+        values = []
+        for k, (point, (a, b)) in enumerate(pairs):
+            tag = f"gap_link{j + 1}_{k + 1}"
+            d2 = point_segment_distance2(point, a, b, lambda e, tag=tag: named(f"{tag}_t", e))
+            values.append(named(f"{tag}_d2", d2))
         m = values[0]
         for v in values[1:]:
             m = (m + v - sympy.Abs(m - v)) / 2
         gaps.append(sympy.sqrt(m) - motion.bar["radius"] - lim["r_link"])
-    return gaps
+    return tuple(defs), gaps
 
 
 def phase_torques(motion: RegraspMotion):
@@ -304,16 +332,35 @@ def event_constraints(motion: RegraspMotion):
 
 
 def regrasp_constraints(motion: RegraspMotion) -> ConstraintSet:
-    """Ψ (names and expressions) and ∂Ψ/∂λ of ``motion``; see the module docstring."""
-    torques = phase_torques(motion)
+    """Ψ (names and expressions) and ∂Ψ/∂λ of ``motion``; see the module docstring.
+
+    The phases' torques become definitions ``tau_<phase>_<j>`` (after the motion's), so their
+    λ-derivative is formed once and shared by ``tau_max``/``tau_min`` and the effort."""
+    definitions = list(motion.definitions)
+    torques = []
+    for phase, tau in zip(motion.phases, phase_torques(motion)):
+        syms = []
+        for j in range(motion.arm.n):
+            sym = symbol(f"tau_{phase.name}_{j + 1}")
+            definitions.append((sym, tau[j]))
+            syms.append(sym)
+        torques.append(sympy.Matrix(syms))
+    def hoist(name):  # the clearance's projection parameters as definitions clamp_<piece>
+        def make(expr):
+            sym = symbol(f"clamp_{name}")
+            definitions.append((sym, expr))
+            return sym
+        return make
+
     items = []
     for phase, tau in zip(motion.phases, torques):
-        items += _phase_constraints(motion, phase, tau)
+        items += _phase_constraints(motion, phase, tau, hoist)
+    definitions = tuple(definitions)
     items += event_constraints(motion)
     names = tuple(n for n, _ in items)
     psi = tuple(e for _, e in items)
-    dd, dpsi = lambda_derivative(psi, prune(motion.definitions, psi), motion.lam)
-    return ConstraintSet(names, psi, dpsi, motion.definitions, dd, motion.lam)
+    dd, dpsi = lambda_derivative(psi, prune(definitions, psi), motion.lam)
+    return ConstraintSet(names, psi, dpsi, definitions, dd, motion.lam, tuple(torques))
 
 
 def regrasp_module(name: str, motion: RegraspMotion, spec_hash: str = "0" * 64,
@@ -342,8 +389,8 @@ def regrasp_module(name: str, motion: RegraspMotion, spec_hash: str = "0" * 64,
     sigma = Argument("sigma", tuple(motion.sigma), "motion parameters σ, last axis ("
                      + ", ".join(motion.sigma_names()) + ")", AUXILIARY)
     p = parameter_argument(motion.params)
-    defs = motion.definitions
-    torques = phase_torques(motion)
+    defs = cs.definitions
+    torques = cs.torques
     rel, inter, stop = motion.phases
     n_c = len(cs.names)
     n = motion.arm.n
@@ -354,6 +401,7 @@ def regrasp_module(name: str, motion: RegraspMotion, spec_hash: str = "0" * 64,
         matrix = column(entries) if len(shape) == 1 else sympy.Matrix(shape[0], shape[1], entries)
         return Kernel(kname, args, matrix, shape, output_name, doc, definitions=used)
 
+    gap_defs, gaps = link_gaps(motion, inter)
     lim = motion.options["limits"]
     effort = sum((T * sum(((tau[j] / lim["tau_max"][j]) ** 2 for j in range(motion.arm.n)), sympy.S.Zero)
                   for T, tau in ((motion.t_r, torques[0]), (motion.t_f, torques[1]), (motion.t_s, torques[2]))),
@@ -380,20 +428,21 @@ def regrasp_module(name: str, motion: RegraspMotion, spec_hash: str = "0" * 64,
         kernel("relative_state", (lam, sigma, p), motion.xi, (6,), "xi",
                "Relative state ξ = ({p_obj}_ee, ṗ_ee − ṗ_obj) at t = t_r + λ t_f (Sintov & Shapiro 2014, eqs. (2)-(3)); "
                "the goal is ξ(1) = (zeta_x, zeta_y, zeta_th, 0, 0, 0). Shape (..., 6)."),
-        kernel("release_state", (sigma, p), list(R["q"] + R["qd"] + R["pose"] + R["vel"]), (12,), "release",
-               "Required state at release t_r: q, q̇, end-effector pose (x, y, φ) and velocity. Shape (..., 12)."),
-        kernel("catch_state", (sigma, p), list(C["q"] + C["qd"] + C["pose"] + C["vel"]), (12,), "catch",
+        kernel("release_state", (sigma, p), list(R["q"] + R["qd"] + R["pose"] + R["vel"]), (2 * n + 6,), "release",
+               "Required state at release t_r: q, q̇, end-effector pose (x, y, φ) and velocity. "
+               f"Shape (..., {2 * n + 6})."),
+        kernel("catch_state", (sigma, p), list(C["q"] + C["qd"] + C["pose"] + C["vel"]), (2 * n + 6,), "catch",
                "Required state at the catch t_g: q, q̇, end-effector pose (x, y, φ) and velocity. "
-               "Shape (..., 12)."),
+               f"Shape (..., {2 * n + 6})."),
         kernel("goal_time", (sigma, p), [motion.t_g], (1,), "t_g", "Catch time t_g = t_r + t_f. Shape (..., 1)."),
         kernel("rest_time", (sigma, p), [motion.t_g + motion.t_s], (1,), "t_end",
                "Time at rest t_g + t_s (the end of the stop phase). Shape (..., 1)."),
         kernel("effort_density", (lam, sigma, p), [effort], (1,), "effort",
                "Σ over phases of T_phase Σ_j (τ_j/τ_max,j)²: its integral over λ in [0, 1] is the effort "
                "∫ Σ_j (τ_j/τ_max,j)² dt over [0, t_g + t_s]. Shape (..., 1)."),
-        kernel("clearance", (lam, sigma, p), link_gaps(motion, inter), (n,), "gap",
+        kernel("clearance", (lam, sigma, p), gaps, (n,), "gap",
                f"Gap [m] between each link's capsule and the flying object's capsule at t = t_r + λ t_f "
-               f"(the least endpoint-to-segment distance minus both radii). Shape (..., {n})."),
+               f"(the least endpoint-to-segment distance minus both radii). Shape (..., {n}).", gap_defs),
     )
     constants = {
         "SIGMA": motion.sigma_names(),
@@ -407,7 +456,8 @@ def regrasp_module(name: str, motion: RegraspMotion, spec_hash: str = "0" * 64,
     return KernelModule(
         name=name,
         description=(description if description is not None else
-                     f"Dynamic regrasp (SKIP, Sintov & Shapiro 2014) of a bar by a planar 3-R arm: constraints Ψ(λ, σ) "
+                     f"Dynamic regrasp (SKIP, Sintov & Shapiro 2014) of a {motion.bar['shape']} by a planar "
+                     f"{n}-R arm: constraints Ψ(λ, σ) "
                      f"over {len(motion.sigma)} motion parameters; arm: {motion.arm.description}"),
         state=(),
         inputs=(),

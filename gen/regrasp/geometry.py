@@ -52,11 +52,15 @@ def clamp01(t):
     return (sympy.Abs(t) - sympy.Abs(t - 1) + 1) / 2
 
 
-def point_segment_distance2(p, a, b):
-    """Squared distance of point ``p`` to the segment ``[a, b]`` (2-tuples of expressions)."""
+def point_segment_distance2(p, a, b, hoist=None):
+    """Squared distance of point ``p`` to the segment ``[a, b]`` (2-tuples of expressions).
+    ``hoist(expr) → symbol``: makes the projection parameter a definition (so that ``Abs``
+    acts on a real symbol: sympy then differentiates it without assumption queries on a
+    large expression)."""
     ux, uy = b[0] - a[0], b[1] - a[1]
     wx, wy = p[0] - a[0], p[1] - a[1]
-    t = clamp01((wx * ux + wy * uy) / (ux ** 2 + uy ** 2 + EPS_SEGMENT))
+    t = (wx * ux + wy * uy) / (ux ** 2 + uy ** 2 + EPS_SEGMENT)
+    t = clamp01(hoist(t) if hoist is not None else t)
     return (wx - t * ux) ** 2 + (wy - t * uy) ** 2
 
 

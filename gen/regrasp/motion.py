@@ -1,6 +1,6 @@
 """Motion parameterisation of a dynamic regrasp (docs/theory.md §11, Sintov & Shapiro 2014
-§5.1): a planar 3-R
-arm with a jaw gripper tosses a bar and catches it again at a new grasp ``ζ``.
+§5.1): a planar n-R arm (n ≥ 3) with a jaw gripper tosses an object (a catalogue shape,
+:mod:`gen.spec.objects`) and catches it again at a new grasp ``ζ``, then stops.
 
     from gen.dynamics import planar_arm
     from gen.regrasp import RegraspTask, regrasp_motion
@@ -59,6 +59,22 @@ planned ``q(t)``; the closed-loop catch is checked by simulation in the tests.
 velocity part compares the end effector's origin with the bar's centre (for ``ζ_xy ≠ 0`` and
 a spinning bar this is not the same as a stationary relative pose).
 
+**Stop** ``t ∈ [t_g, t_g + t_s]``, ``τ = (t − t_g)/t_s``: after the jaw closes the arm brings
+itself and the object (held at ζ) to rest: per joint a quartic with ``Q(0) = q^g``,
+``Q'(0) = t_s q̇(t_g)``, ``Q''(0) = t_s² q̈(t_g)`` (C² with the interception) and
+``Q'(1) = Q''(1) = 0`` — at rest with zero acceleration, so it can stay there; its torque,
+joint, speed and floor limits are in Ψ like the other phases'.
+
+**Any planar n-R arm** (n ≥ 3): the release joints ``q1 … q_{n−1}`` are sampled and ``q_n``
+solves eq. (6) (the wrist is the tip of link n − 1); the joint rates at release and catch
+take joints ``1 … n−3`` from σ (``qd{j}_r``, ``qd{j}_g``) and solve the last three from the
+3 × 3 block of the Jacobian.
+
+**Catch velocity** (``catch_velocity="grasp"``, default): the hand meets the object's material
+point at the jaw centre, ``v = v_c + ω × (p − c)``, so the jaws close without slip; the
+relative state's velocity part is measured there too. ``"centre"`` keeps the paper's eq. (2)
+(the hand's origin moves with the object's centre), which leaves ``|ω| |ζ_xy|`` of slip.
+
 **Time.** Lemma 1 of the paper, applied to each phase: constraints of the release phase are
 evaluated at ``t = λ t_r`` and those of the interception at ``t = t_r + λ t_f``, ``λ ∈ [0, 1]``
 (the polynomials' own variable). A single ``t = λ t_g`` would need a phase switch
@@ -77,7 +93,7 @@ from dataclasses import dataclass
 import sympy
 
 from ..dynamics.lagrange import ArmDynamics
-from ..spec.regrasp import RegraspTask  # plain data: the spec layer reads it
+from ..spec.regrasp import RegraspTask, sigma_layout  # plain data: the spec layer reads it
 from ..symbols import symbol
 
 PHASES = ("release", "intercept", "stop")
@@ -264,8 +280,8 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
     coefficients, k = 5…), ``t_r`` (release time), ``t_f`` (flight time), ``t_s`` (the stop
     phase's duration); ``t_g = t_r + t_f``, the arm at rest at ``t_g + t_s``.
     """
-    if arm.n != 3 or tuple(arm.fk_shape) != (3,):
-        raise ValueError(f"regrasp_motion needs a planar 3-R arm (planar_arm with 3 links); got "
+    if arm.n < 3 or tuple(arm.fk_shape) != (3,):
+        raise ValueError(f"regrasp_motion needs a planar n-R arm with n >= 3 (planar_arm); got "
                          f"{arm.n} joints, fk shape {arm.fk_shape}")
     if release_degree < 3 or intercept_degree < 4:
         raise ValueError("release_degree must be ≥ 3 and intercept_degree ≥ 4")
@@ -276,7 +292,7 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
     if catch_velocity not in CATCH_VELOCITIES:
         raise ValueError("catch_velocity must be 'grasp' or 'centre'")
     sampled = release_orientation == "sample"
-    n = 3
+    n = arm.n
     q_sym = arm.q
     g = _gravity(arm, gravity)
 
@@ -300,16 +316,19 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
 
     # ---- σ
     lam = symbol("lmbda")
-    q1_r, q2_r = symbol("q1_r"), symbol("q2_r")
-    released = (q1_r, q2_r, symbol("q3_r")) if sampled else (q1_r, q2_r)
-    q_g = tuple(symbol(f"q{j + 1}_g") for j in range(n))
-    w = [[symbol(f"w{j + 1}_{k}") for k in range(4, release_degree + 1)] for j in range(n)]
-    v = [[symbol(f"v{j + 1}_{k}") for k in range(5, intercept_degree + 1)] for j in range(n)]
-    t_r, t_f, t_s = symbol("t_r"), symbol("t_f"), symbol("t_s")
-    sigma = (released + q_g + tuple(s for row in w for s in row) + tuple(s for row in v for s in row)
-             + (t_r, t_f, t_s))
+    sigma = tuple(symbol(name) for name in sigma_layout(n, release_degree, intercept_degree, release_orientation))
+    by_name = {s.name: s for s in sigma}
+    released = tuple(by_name[f"q{j + 1}_r"] for j in range(n if sampled else n - 1))
+    q_g = tuple(by_name[f"q{j + 1}_g"] for j in range(n))
+    qd_free_r = tuple(by_name[f"qd{j + 1}_r"] for j in range(n - 3))
+    qd_free_g = tuple(by_name[f"qd{j + 1}_g"] for j in range(n - 3))
+    w = [[by_name[f"w{j + 1}_{k}"] for k in range(4, release_degree + 1)] for j in range(n)]
+    v = [[by_name[f"v{j + 1}_{k}"] for k in range(5, intercept_degree + 1)] for j in range(n)]
+    t_r, t_f, t_s = by_name["t_r"], by_name["t_f"], by_name["t_s"]
     sigma_doc = (tuple(f"release angle of joint {j + 1} [rad]" for j in range(len(released)))
                  + tuple(f"catch angle of joint {j + 1} [rad]" for j in range(n))
+                 + tuple(f"release rate of joint {j + 1} [rad/s]" for j in range(n - 3))
+                 + tuple(f"catch rate of joint {j + 1} [rad/s]" for j in range(n - 3))
                  + tuple(f"release-phase coefficient of tau^{s.name.split('_')[1]}, joint {s.name[1]} [rad]"
                          for row in w for s in row)
                  + tuple(f"interception coefficient of tau^{s.name.split('_')[1]}, joint {s.name[1]} [rad]"
@@ -335,28 +354,36 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
 
     # ---- release configuration: q3 from eq. (6) (see the module docstring)
     q_last = sympy.Symbol("_q_last", real=True)
-    tip = [fk[0].xreplace({q_sym[2]: q_last}), fk[1].xreplace({q_sym[2]: q_last})]
-    # last link's vector l3 e(θ3) = (∂y/∂q3, −∂x/∂q3); the wrist point does not depend on q3
+    tip = [fk[0].xreplace({q_sym[-1]: q_last}), fk[1].xreplace({q_sym[-1]: q_last})]
+    # last link's vector l_n e(θ_n) = (∂y/∂q_n, −∂x/∂q_n); the wrist point does not depend on q_n
     wrist = [sympy.expand(tip[0] - tip[1].diff(q_last)), sympy.expand(tip[1] + tip[0].diff(q_last))]
     if any(e.has(q_last) for e in wrist):
         raise ValueError("the arm's last joint is not a wrist (planar_arm geometry expected)")
     if sampled:
-        q3_r = released[2]
+        q_r = released
     else:
-        wrist = [at(e, (q1_r, q2_r, 0)) for e in wrist]
+        wrist = [at(e, released + (0,)) for e in wrist]
         Dx = D.add("D_x", direction * (bar_g[0] - wrist[0]))
         Dy = D.add("D_y", direction * (bar_g[1] + g * t_f ** 2 / 2 - wrist[1]))
-        a12 = q1_r + q2_r
-        q3_r = D.add("q3_r", sympy.atan2(-sympy.sin(a12) * Dx + sympy.cos(a12) * Dy,
-                                         sympy.cos(a12) * Dx + sympy.sin(a12) * Dy))
-    q_r = (q1_r, q2_r, q3_r)
+        a12 = sum(released, sympy.S.Zero)  # the absolute angle of link n − 1
+        q_r = released + (D.add(f"q{n}_r", sympy.atan2(-sympy.sin(a12) * Dx + sympy.cos(a12) * Dy,
+                                                       sympy.cos(a12) * Dx + sympy.sin(a12) * Dy)),)
     pose_r = D.vector("pr", [at(fk[i], q_r) for i in range(3)])
     vel_r = (D.add("vr_x", (bar_g[0] - pose_r[0]) / t_f),
              D.add("vr_y", (bar_g[1] - pose_r[1]) / t_f + g * t_f / 2),
              D.add("om_r", (bar_g[2] - pose_r[2]) / t_f))
-    J_r = sympy.Matrix(3, 3, [D.add(f"Jr{i + 1}{j + 1}", at(jac[i, j], q_r)) for i in range(3) for j in range(3)])
-    sol, _ = _solve3(J_r, vel_r)
-    qd_r = D.vector("qd_r", sol)
+
+    def joint_rates(prefix, q, vel, free):
+        """q̇ with J(q) q̇ = vel: joints 1 … n−3 at the sampled ``free`` rates, the last three
+        from the 3 × 3 block of J (adjugate solve)."""
+        m = n - 3
+        J3 = sympy.Matrix(3, 3, [D.add(f"{prefix}{i + 1}{j + 1}", at(jac[i, m + j], q))
+                                 for i in range(3) for j in range(3)])
+        rhs = [vel[i] - sum((at(jac[i, j], q) * free[j] for j in range(m)), sympy.S.Zero) for i in range(3)]
+        sol, _ = _solve3(J3, rhs)
+        return tuple(free) + tuple(sol)
+
+    qd_r = D.vector("qd_r", joint_rates("Jr", q_r, vel_r, qd_free_r))
 
     # ---- catch velocity: the bar's at t_g
     # the hand's velocity at t_g: the object's material point at the jaw centre (no slip), or
@@ -365,9 +392,7 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
         vel_g = (D.add("vg_x", vel_r[0] + vel_r[2] * dy), D.add("vg_y", vel_r[1] - g * t_f - vel_r[2] * dx), vel_r[2])
     else:
         vel_g = (vel_r[0], D.add("vg_y", vel_r[1] - g * t_f), vel_r[2])
-    J_g = sympy.Matrix(3, 3, [D.add(f"Jg{i + 1}{j + 1}", at(jac[i, j], q_g)) for i in range(3) for j in range(3)])
-    sol, _ = _solve3(J_g, vel_g)
-    qd_g = D.vector("qd_g", sol)
+    qd_g = D.vector("qd_g", joint_rates("Jg", q_g, vel_g, qd_free_g))
 
     # ---- release polynomials (τ = t/t_r) and the acceleration at release
     a = []

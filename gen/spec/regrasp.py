@@ -1,13 +1,19 @@
-"""The ``regrasp:`` spec kind: a planar 3-R arm tossing a bar and catching it at a new grasp.
+"""The ``regrasp:`` spec kind: a planar n-R arm tossing an object and catching it at a new grasp.
 
     name: planar3r_regrasp
     regrasp:
-      arm: {links: [{length, mass, com, inertia, viscous}, ×3], gravity: 9.81}
+      arm: {links: [{length, mass, com, inertia, viscous}, ×n], gravity: 9.81}   # 3 ≤ n ≤ 8
+      object: {shape: bar, mass, length, radius}   # or cylinder, box {mass, size: [a, b, c]}, sphere
+      motion: {release_degree, intercept_degree, release_orientation, catch_velocity,
+               direction, turns}                   # optional (MOTION_DEFAULTS)
       task: {q0, zeta, tau_max, q_min, q_max, qd_max, floor, tol_release, tol_catch,
-             bar_mass, bar_length}         # every key optional (RegraspTask defaults)
-      box: {q1_r: [lo, hi], …}             # one interval per σ entry (SIGMA_NAMES)
+             clearance, link_radius, palm, sep_margin, slip_max}   # optional for n = 3
+      box: {q1_r: [lo, hi], t_s: 0.3, …}   # one entry per σ name of sigma_layout(...): an
+                                           # interval is sampled, a number is fixed
       cost: time | effort                  # optional, default time
 
+σ's layout follows from the arm and the motion options (:func:`sigma_layout`, the one
+definition the motion builds its symbols from), so the box must name exactly its entries.
 Every number is a constant (``reader.constant``: numbers, pi, E); errors name file:line and
 the key path. Everything here is plain data (:class:`RegraspTask` included); the kernels are
 built from it by :func:`gen.pipeline.regrasp_kernel_module` with :func:`gen.regrasp.regrasp_module`;
@@ -22,16 +28,32 @@ from dataclasses import dataclass, fields, replace
 from .base import SpecBase, parameter_values, read_common
 from .objects import SHAPE_KEYS, SHAPES, GraspedObject
 
+def sigma_layout(n: int = 3, release_degree: int = 5, intercept_degree: int = 4,
+                 release_orientation: str = "solve") -> tuple[str, ...]:
+    """σ's names for an n-joint planar arm (the one definition :func:`gen.regrasp.regrasp_motion`
+    builds its symbols from), in order: the release joints ``q1_r … q{n−1}_r`` (``… q{n}_r``
+    with ``release_orientation="sample"``), the catch joints ``q1_g … q{n}_g``, for ``n > 3``
+    the free joint rates ``qd{j}_r``, ``qd{j}_g`` (j ≤ n − 3; the last three follow from the
+    3 × 3 Jacobian), the release coefficients ``w{j}_{k}`` (k = 4 … release_degree), the
+    interception coefficients ``v{j}_{k}`` (k = 5 … intercept_degree), ``t_r``, ``t_f``, ``t_s``."""
+    released = n if release_orientation == "sample" else n - 1
+    names = [f"q{j + 1}_r" for j in range(released)] + [f"q{j + 1}_g" for j in range(n)]
+    names += [f"qd{j + 1}_r" for j in range(n - 3)] + [f"qd{j + 1}_g" for j in range(n - 3)]
+    names += [f"w{j + 1}_{k}" for j in range(n) for k in range(4, release_degree + 1)]
+    names += [f"v{j + 1}_{k}" for j in range(n) for k in range(5, intercept_degree + 1)]
+    return tuple(names) + ("t_r", "t_f", "t_s")
+
+
 # σ of regrasp_motion with its default options (3 joints, quintic release, quartic
-# interception, release orientation from the construction); tests/test_regrasp_cli.py checks
-# it against the generated SIGMA.
-SIGMA_NAMES = ("q1_r", "q2_r", "q1_g", "q2_g", "q3_g", "w1_4", "w1_5", "w2_4", "w2_5", "w3_4", "w3_5",
-               "t_r", "t_f", "t_s")
+# interception, release orientation from the construction).
+SIGMA_NAMES = sigma_layout()
+MOTION_DEFAULTS = {"release_degree": 5, "intercept_degree": 4, "release_orientation": "solve",
+                   "catch_velocity": "grasp", "direction": 1, "turns": 0}
 COSTS = ("time", "effort")
 LINK_KEYS = ("length", "mass", "com", "inertia", "viscous")
-N_JOINTS = 3
-_VECTORS = {"q0": N_JOINTS, "zeta": 3, "tau_max": N_JOINTS, "q_min": N_JOINTS, "q_max": N_JOINTS,
-            "qd_max": N_JOINTS}
+N_JOINTS = 3  # the defaults' arm (RegraspTask's vectors); other n must state them
+MAX_JOINTS = 8
+_JOINT_VECTORS = ("q0", "tau_max", "q_min", "q_max", "qd_max")
 _POSITIVE = ("tau_max", "qd_max", "tol_release", "tol_catch", "clearance", "link_radius", "palm", "slip_max")
 
 
@@ -74,7 +96,9 @@ class RegraspTask:
 @dataclass(frozen=True)
 class RegraspProblem:
     """The ``regrasp:`` section. ``links``: per link ``(length, mass, com, inertia, viscous)``; ``gravity``; ``task``;
-    ``box``: ``(lower, upper)`` tuples in :data:`SIGMA_NAMES` order; ``cost``."""
+    ``box``: ``(lower, upper)`` tuples in :attr:`sigma_names` order (``lower == upper``: the
+    entry is fixed); ``cost``; ``motion``: the options of :func:`gen.regrasp.regrasp_motion`
+    (:data:`MOTION_DEFAULTS` where the spec is silent)."""
 
     links: tuple[tuple[float, ...], ...]
     gravity: float
@@ -82,6 +106,16 @@ class RegraspProblem:
     box: tuple[tuple[float, float], ...]
     cost: str
     line: int | None
+    motion: dict = None
+
+    @property
+    def options(self) -> dict:
+        return {**MOTION_DEFAULTS, **(self.motion or {})}
+
+    @property
+    def sigma_names(self) -> tuple[str, ...]:
+        o = self.options
+        return sigma_layout(len(self.links), o["release_degree"], o["intercept_degree"], o["release_orientation"])
 
     @property
     def lower(self) -> tuple[float, ...]:
@@ -122,21 +156,50 @@ def read_regrasp_spec(reader, data: dict, text: str) -> RegraspSpec:
 
 def read_regrasp(reader, value, path=("regrasp",)) -> RegraspProblem:
     body = reader.mapping(value, path, "a mapping with arm, task and box")
-    reader.check_keys(body, path, ("arm", "box"), ("task", "object", "cost"), "regrasp")
+    reader.check_keys(body, path, ("arm", "box"), ("task", "object", "motion", "cost"), "regrasp")
     links, gravity = _read_arm(reader, body["arm"], path + ("arm",))
-    task = _read_task(reader, body.get("task", {}), path + ("task",))
+    task = _read_task(reader, body.get("task", {}), path + ("task",), len(links))
     if "object" in body:
         task = replace(task, object=_read_object(reader, body["object"], path + ("object",)))
-    box = _read_box(reader, body["box"], path + ("box",))
+    motion = _read_motion(reader, body.get("motion", {}), path + ("motion",))
+    o = {**MOTION_DEFAULTS, **motion}
+    names = sigma_layout(len(links), o["release_degree"], o["intercept_degree"], o["release_orientation"])
+    box = _read_box(reader, body["box"], path + ("box",), names)
     cost = reader.choice(body.get("cost", "time"), path + ("cost",), COSTS)
-    return RegraspProblem(links, gravity, task, box, cost, reader.line(path))
+    return RegraspProblem(links, gravity, task, box, cost, reader.line(path), motion)
+
+
+def _read_motion(reader, value, path) -> dict:
+    """``motion: {release_degree, intercept_degree, release_orientation, catch_velocity,
+    direction, turns}``, every key optional (:data:`MOTION_DEFAULTS`)."""
+    body = reader.mapping(value, path, "a mapping of motion options: " + ", ".join(MOTION_DEFAULTS))
+    reader.check_keys(body, path, (), tuple(MOTION_DEFAULTS), "regrasp.motion")
+    out = {}
+    for key, raw in body.items():
+        at = path + (key,)
+        if key in ("release_orientation", "catch_velocity"):
+            out[key] = reader.choice(raw, at, ("solve", "sample") if key == "release_orientation"
+                                     else ("grasp", "centre"))
+            continue
+        x = _number(reader, raw, at)
+        low = {"release_degree": 3, "intercept_degree": 4, "turns": -3}.get(key)
+        if key == "direction":
+            if x not in (1, -1):
+                raise reader.error(at, "+1 or -1 (the last link along or against the release velocity)", f"{x:g}")
+        elif x != int(x) or x < low or x > (9 if "degree" in key else 3):
+            raise reader.error(at, f"a whole number in [{low}, {9 if 'degree' in key else 3}]", f"{x:g}")
+        out[key] = int(x)
+    return out
 
 
 def _read_arm(reader, value, path):
     arm = reader.mapping(value, path, "a mapping with links (and optionally gravity)")
     reader.check_keys(arm, path, ("links",), ("gravity",), "regrasp.arm")
     where = path + ("links",)
-    items = reader.sequence(arm["links"], where, f"a list of {N_JOINTS} links (a planar 3-R arm)", N_JOINTS)
+    items = reader.sequence(arm["links"], where, f"a list of 3 to {MAX_JOINTS} links (a planar n-R arm)")
+    if not 3 <= len(items) <= MAX_JOINTS:
+        raise reader.error(where, f"a list of 3 to {MAX_JOINTS} links (a planar n-R arm: the hand's pose "
+                           "x, y, φ needs three joints)", f"{len(items)} links")
     links = []
     for i, item in enumerate(items):
         at = where + (i,)
@@ -156,15 +219,17 @@ def _read_arm(reader, value, path):
     return tuple(links), gravity
 
 
-def _read_task(reader, value, path) -> RegraspTask:
+def _read_task(reader, value, path, n_joints=N_JOINTS) -> RegraspTask:
     task = reader.mapping(value, path, "a mapping of task values (RegraspTask fields)")
     names = tuple(f.name for f in fields(RegraspTask) if f.name != "object")
-    reader.check_keys(task, path, (), names, "regrasp.task")
+    required = _JOINT_VECTORS if n_joints != N_JOINTS else ()  # the defaults are for 3 joints
+    reader.check_keys(task, path, required, names, f"regrasp.task (a {n_joints}-R arm states " + ", ".join(
+        _JOINT_VECTORS) + ")" if required else "regrasp.task")
     values = {}
     for key, raw in task.items():
         at = path + (key,)
-        if key in _VECTORS:
-            n = _VECTORS[key]
+        if key in _JOINT_VECTORS or key == "zeta":
+            n = 3 if key == "zeta" else n_joints
             items = reader.sequence(raw, at, f"a list of {n} numbers", n)
             xs = tuple(_number(reader, x, at + (i,)) for i, x in enumerate(items))
             if key in _POSITIVE:
@@ -203,17 +268,22 @@ def _read_object(reader, value, path) -> GraspedObject:
     return GraspedObject(shape=shape, **values)
 
 
-def _read_box(reader, value, path):
-    box = reader.mapping(value, path, "a mapping σ name → [lo, hi], one per σ entry: "
-                         + ", ".join(SIGMA_NAMES))
-    reader.check_keys(box, path, SIGMA_NAMES, (), "regrasp.box (one interval per σ entry)")
+def _read_box(reader, value, path, names=SIGMA_NAMES):
+    """One entry per σ name of the layout: ``[lo, hi]`` (sampled) or a number (fixed)."""
+    box = reader.mapping(value, path, "a mapping σ name → [lo, hi] or a fixed number, one per σ entry: "
+                         + ", ".join(names))
+    reader.check_keys(box, path, names, (), "regrasp.box (one entry per σ entry of the motion's layout)")
     out = []
-    for name in SIGMA_NAMES:
+    for name in names:
         at = path + (name,)
-        lo, hi = (_number(reader, x, at + (i,)) for i, x in enumerate(reader.sequence(box[name], at, "[lo, hi]", 2)))
-        if not lo < hi:
-            raise reader.error(at, "[lo, hi] with lo < hi", f"[{lo:g}, {hi:g}]")
-        if name in ("t_r", "t_f") and not lo > 0:
-            raise reader.error(at, f"a positive time interval ({name} > 0)", f"[{lo:g}, {hi:g}]")
+        if isinstance(box[name], list):
+            lo, hi = (_number(reader, x, at + (i,))
+                      for i, x in enumerate(reader.sequence(box[name], at, "[lo, hi] or a fixed number", 2)))
+            if not lo < hi:
+                raise reader.error(at, "[lo, hi] with lo < hi (a fixed entry is a number)", f"[{lo:g}, {hi:g}]")
+        else:
+            lo = hi = _number(reader, box[name], at)
+        if name in ("t_r", "t_f", "t_s") and not lo > 0:
+            raise reader.error(at, f"a positive time ({name} > 0)", f"[{lo:g}, {hi:g}]")
         out.append((lo, hi))
     return tuple(out)
