@@ -42,7 +42,8 @@ def _close(got, expected, what, tol=RTOL):
 
 def _arrays(ck, kernel, rng, batch):
     """Arguments of ``kernel`` except the parameters: uniform in (-1, 1), inside every chart
-    (latitudes and elevations |.| < π/2); regrasp times (last two σ entries) in (0.2, 1)."""
+    (latitudes and elevations |.| < π/2); regrasp times (the last three σ entries: t_r, t_f, t_s)
+    in (0.2, 1)."""
     f = getattr(ck, kernel)
     out = []
     for i in range(f.n_in()):
@@ -50,7 +51,12 @@ def _arrays(ck, kernel, rng, batch):
             continue
         a = rng.uniform(-1, 1, batch + (f.nnz_in(i),))
         if f.name_in(i) == "sigma":
-            a[..., -2:] = rng.uniform(0.2, 1.0, batch + (2,))
+            a[..., -3:] = rng.uniform(0.2, 1.0, batch + (3,))
+            # elbows off sin q2 = 0 (the 3x3 Jacobian solves are singular there and any
+            # two roundings of the blown-up rates differ), as the example's box keeps them
+            for j, s in enumerate(ck.SIGMA):
+                if s in ("q2_r", "q2_g"):
+                    a[..., j] = rng.uniform(0.3, 2.2, batch)
         if f.name_in(i) == "lam":
             a = rng.uniform(0, 1, batch + (1,))
         out.append(a)
