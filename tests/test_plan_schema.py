@@ -74,5 +74,6 @@ def test_skip_plans_share_the_schema(tmp_path):
     assert r.returncode == 0, r.stderr
     data = json.loads(out.read_text())
     _schema_ok(data, "skip")
-    assert data["durations"] == [data["t_r"], data["t_f"]] and data["inputs"] == [[], []]
+    # release, flight and stop (the arm at rest after t_g + t_s)
+    assert data["durations"] == [data["t_r"], data["t_f"], data["t_s"]] and data["inputs"] == [[], [], []]
     assert data["spec"] == "planar3r_regrasp" and data["state"] == list(data["sigma"])
