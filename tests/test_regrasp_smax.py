@@ -48,7 +48,7 @@ def inside(values, iv, rel=0.0):
 
 
 @pytest.mark.parametrize("op", ["add", "sub", "mul", "div", "pow2", "pow3", "powm2", "sqrt", "abs", "sin", "cos",
-                                "atan2", "sign", "rsub", "rdiv"])
+                                "atan2", "sign", "rsub", "rdiv", "tanh", "exp"])
 def test_interval_operations_enclose_sampled_values(op):
     from gen.planners.interval import INTERVAL_NUMPY as inp
 
@@ -79,7 +79,15 @@ def _cases(A, B, a, b, inp):
         "powm2": (B ** -2.0, b ** -2.0), "sqrt": (inp.sqrt(A), np.sqrt(a)), "abs": (abs(B), np.abs(b)),
         "sin": (inp.sin(B), np.sin(b)), "cos": (inp.cos(B), np.cos(b)),
         "atan2": (inp.arctan2(A, B), np.arctan2(a, b)), "sign": (inp.sign(A), np.sign(a)),
+        "tanh": (inp.tanh(B), np.tanh(b)), "exp": (inp.exp(A), np.exp(a)),
     }
+
+
+def test_an_unknown_function_is_refused_by_name():
+    from gen.planners.interval import INTERVAL_NUMPY as inp
+
+    with pytest.raises(AttributeError, match="no np.tan"):
+        inp.tan
 
 
 def test_cos_and_sin_find_their_extremes_inside_an_interval():

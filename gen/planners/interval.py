@@ -207,8 +207,25 @@ class _Rows:
         self.rows[i] = value
 
 
-INTERVAL_NUMPY = types.SimpleNamespace(
+def _monotone(fn):
+    """An increasing libm function on intervals (widened by four ulps)."""
+    def apply(x):
+        lo, hi = _ends(x)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            a, b = _widen(fn(lo), fn(hi))
+        return Interval(a, b)
+    return apply
+
+
+class _IntervalNumpy(types.SimpleNamespace):
+    def __getattr__(self, name):
+        raise AttributeError(f"the interval evaluator has no np.{name}: a kernel using it cannot be "
+                             "enclosed (add it to gen/planners/interval.py, or use the grid S_max)")
+
+
+INTERVAL_NUMPY = _IntervalNumpy(
     sin=_sin, cos=_cos, sqrt=_sqrt, arctan2=_arctan2, sign=_sign, abs=_abs, absolute=_abs,
+    tanh=_monotone(np.tanh), exp=_monotone(np.exp), log=_monotone(np.log), arctan=_monotone(np.arctan),
     empty=lambda shape, *a, **k: _Rows(shape), pi=math.pi, e=math.e)
 
 
