@@ -147,6 +147,7 @@ def test_a_four_link_arm_states_its_joint_vectors_and_gets_its_layout(tmp_path):
     assert err.key_path == "regrasp.box" and "'q3_r'" in str(err)
 
 
+@pytest.mark.slow
 def test_a_fixed_box_entry_stays_fixed(tmp_path):
     path = variant(tmp_path, "    t_s: [0.2, 0.5]", "    t_s: 0.35")
     r = load_spec(path).regrasp
