@@ -469,7 +469,7 @@ def test_effort_cost_descends(setup):
 
 
 def test_motion_rejects_other_arms():
-    with pytest.raises(ValueError, match="planar 3-R"):
+    with pytest.raises(ValueError, match="n >= 3"):   # the hand pose (x, y, φ) needs three joints
         regrasp_motion(planar_arm(2))
 
 
