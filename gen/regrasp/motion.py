@@ -1,6 +1,6 @@
 """Motion parameterisation of a dynamic regrasp (docs/theory.md §11, Sintov & Shapiro 2014
-§5.1): a planar 3-R
-arm with a jaw gripper tosses a bar and catches it again at a new grasp ``ζ``.
+§5.1): a planar n-R arm (n ≥ 3) with a jaw gripper tosses an object (a catalogue shape,
+:mod:`gen.spec.objects`) and catches it again at a new grasp ``ζ``, then stops.
 
     from gen.dynamics import planar_arm
     from gen.regrasp import RegraspTask, regrasp_motion
@@ -59,6 +59,22 @@ planned ``q(t)``; the closed-loop catch is checked by simulation in the tests.
 velocity part compares the end effector's origin with the bar's centre (for ``ζ_xy ≠ 0`` and
 a spinning bar this is not the same as a stationary relative pose).
 
+**Stop** ``t ∈ [t_g, t_g + t_s]``, ``τ = (t − t_g)/t_s``: after the jaw closes the arm brings
+itself and the object (held at ζ) to rest: per joint a quartic with ``Q(0) = q^g``,
+``Q'(0) = t_s q̇(t_g)``, ``Q''(0) = t_s² q̈(t_g)`` (C² with the interception) and
+``Q'(1) = Q''(1) = 0`` — at rest with zero acceleration, so it can stay there; its torque,
+joint, speed and floor limits are in Ψ like the other phases'.
+
+**Any planar n-R arm** (n ≥ 3): the release joints ``q1 … q_{n−1}`` are sampled and ``q_n``
+solves eq. (6) (the wrist is the tip of link n − 1); the joint rates at release and catch
+take joints ``1 … n−3`` from σ (``qd{j}_r``, ``qd{j}_g``) and solve the last three from the
+3 × 3 block of the Jacobian.
+
+**Catch velocity** (``catch_velocity="grasp"``, default): the hand meets the object's material
+point at the jaw centre, ``v = v_c + ω × (p − c)``, so the jaws close without slip; the
+relative state's velocity part is measured there too. ``"centre"`` keeps the paper's eq. (2)
+(the hand's origin moves with the object's centre), which leaves ``|ω| |ζ_xy|`` of slip.
+
 **Time.** Lemma 1 of the paper, applied to each phase: constraints of the release phase are
 evaluated at ``t = λ t_r`` and those of the interception at ``t = t_r + λ t_f``, ``λ ∈ [0, 1]``
 (the polynomials' own variable). A single ``t = λ t_g`` would need a phase switch
@@ -77,10 +93,11 @@ from dataclasses import dataclass
 import sympy
 
 from ..dynamics.lagrange import ArmDynamics
-from ..spec.regrasp import RegraspTask  # plain data: the spec layer reads it
+from ..spec.regrasp import RegraspTask, sigma_layout  # plain data: the spec layer reads it
 from ..symbols import symbol
 
-PHASES = ("release", "intercept")
+PHASES = ("release", "intercept", "stop")
+CATCH_VELOCITIES = ("grasp", "centre")
 
 
 @dataclass(frozen=True)
@@ -135,6 +152,7 @@ class RegraspMotion:
     g: sympy.Expr
     t_r: sympy.Symbol
     t_f: sympy.Symbol
+    t_s: sympy.Symbol
     options: dict
 
     @property
@@ -238,7 +256,8 @@ def _gravity(arm, gravity):
 
 def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, release_degree: int = 5,
                    intercept_degree: int = 4, direction: int = 1, turns: int = 0,
-                   release_orientation: str = "solve", gravity: float = 9.81) -> RegraspMotion:
+                   release_orientation: str = "solve", gravity: float = 9.81,
+                   catch_velocity: str = "grasp") -> RegraspMotion:
     """The regrasp motion of a planar 3-R arm (:func:`gen.dynamics.planar_arm`) as
     definitions in ``(λ, σ, p)``.
 
@@ -249,14 +268,20 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
     (after ``q2_r``) as in the paper, where eq. (6) is then a binding tolerance constraint
     (``tol_release``) that uniform sampling meets rarely. ``gravity``: used only when the
     arm's gravity is inlined (otherwise the arm's parameter ``g`` is the flight's gravity too).
+    ``catch_velocity``: ``"grasp"`` (default) gives the hand at ``t_g`` the velocity of the
+    object's material point at the jaw centre (``v_c + ω × (p − c)``: no slip where the jaws
+    close) and measures ξ's velocity part there; ``"centre"`` follows the paper's eq. (2)
+    literally (the hand's origin moves with the object's centre, which leaves a slip
+    ``|ω| |ζ_xy|`` for ``ζ_xy ≠ 0``).
 
     σ, in order: ``q1_r, q2_r`` (release joints 1–2; and ``q3_r`` with ``"sample"``),
     ``q1_g, q2_g, q3_g`` (catch joints),
     ``w{j}_{k}`` (release coefficient of τ^k, joint j; k = 4…K), ``v{j}_{k}`` (interception
-    coefficients, k = 5…), ``t_r`` (release time), ``t_f`` (flight time); ``t_g = t_r + t_f``.
+    coefficients, k = 5…), ``t_r`` (release time), ``t_f`` (flight time), ``t_s`` (the stop
+    phase's duration); ``t_g = t_r + t_f``, the arm at rest at ``t_g + t_s``.
     """
-    if arm.n != 3 or tuple(arm.fk_shape) != (3,):
-        raise ValueError(f"regrasp_motion needs a planar 3-R arm (planar_arm with 3 links); got "
+    if arm.n < 3 or tuple(arm.fk_shape) != (3,):
+        raise ValueError(f"regrasp_motion needs a planar n-R arm with n >= 3 (planar_arm); got "
                          f"{arm.n} joints, fk shape {arm.fk_shape}")
     if release_degree < 3 or intercept_degree < 4:
         raise ValueError("release_degree must be ≥ 3 and intercept_degree ≥ 4")
@@ -264,8 +289,10 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
         raise ValueError("direction must be +1 or −1")
     if release_orientation not in ("solve", "sample"):
         raise ValueError("release_orientation must be 'solve' or 'sample'")
+    if catch_velocity not in CATCH_VELOCITIES:
+        raise ValueError("catch_velocity must be 'grasp' or 'centre'")
     sampled = release_orientation == "sample"
-    n = 3
+    n = arm.n
     q_sym = arm.q
     g = _gravity(arm, gravity)
 
@@ -273,7 +300,10 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
     params = dict(arm.params)
     P = lambda name, value: _param(params, name, value)  # noqa: E731
     q0 = [P(f"q0_{j + 1}", task.q0[j]) for j in range(n)]
-    m_o, L_o = P("m_o", task.bar_mass), P("L_o", task.bar_length)
+    obj = task.object
+    seg, radius = obj.capsule
+    m_o, I_o = P("m_o", obj.mass), P("I_o", obj.inertia)
+    L_o, r_o, w_o = P("L_o", seg), P("r_o", radius), P("w_o", obj.width)
     zeta_x, zeta_y, zeta_th = (P(nm, v) for nm, v in zip(("zeta_x", "zeta_y", "zeta_th"), task.zeta))
     tau_max = [P(f"tau_max{j + 1}", task.tau_max[j]) for j in range(n)]
     q_min = [P(f"q_min{j + 1}", task.q_min[j]) for j in range(n)]
@@ -281,23 +311,30 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
     qd_max = [P(f"qd_max{j + 1}", task.qd_max[j]) for j in range(n)]
     y_floor = P("y_floor", task.floor)
     tol_release, tol_catch = P("tol_release", task.tol_release), P("tol_catch", task.tol_catch)
+    clearance, r_link, palm = P("clearance", task.clearance), P("r_link", task.link_radius), P("palm", task.palm)
+    a_sep, slip_max = P("a_sep", task.sep_margin), P("slip_max", task.slip_max)
 
     # ---- σ
     lam = symbol("lmbda")
-    q1_r, q2_r = symbol("q1_r"), symbol("q2_r")
-    released = (q1_r, q2_r, symbol("q3_r")) if sampled else (q1_r, q2_r)
-    q_g = tuple(symbol(f"q{j + 1}_g") for j in range(n))
-    w = [[symbol(f"w{j + 1}_{k}") for k in range(4, release_degree + 1)] for j in range(n)]
-    v = [[symbol(f"v{j + 1}_{k}") for k in range(5, intercept_degree + 1)] for j in range(n)]
-    t_r, t_f = symbol("t_r"), symbol("t_f")
-    sigma = released + q_g + tuple(s for row in w for s in row) + tuple(s for row in v for s in row) + (t_r, t_f)
+    sigma = tuple(symbol(name) for name in sigma_layout(n, release_degree, intercept_degree, release_orientation))
+    by_name = {s.name: s for s in sigma}
+    released = tuple(by_name[f"q{j + 1}_r"] for j in range(n if sampled else n - 1))
+    q_g = tuple(by_name[f"q{j + 1}_g"] for j in range(n))
+    qd_free_r = tuple(by_name[f"qd{j + 1}_r"] for j in range(n - 3))
+    qd_free_g = tuple(by_name[f"qd{j + 1}_g"] for j in range(n - 3))
+    w = [[by_name[f"w{j + 1}_{k}"] for k in range(4, release_degree + 1)] for j in range(n)]
+    v = [[by_name[f"v{j + 1}_{k}"] for k in range(5, intercept_degree + 1)] for j in range(n)]
+    t_r, t_f, t_s = by_name["t_r"], by_name["t_f"], by_name["t_s"]
     sigma_doc = (tuple(f"release angle of joint {j + 1} [rad]" for j in range(len(released)))
                  + tuple(f"catch angle of joint {j + 1} [rad]" for j in range(n))
+                 + tuple(f"release rate of joint {j + 1} [rad/s]" for j in range(n - 3))
+                 + tuple(f"catch rate of joint {j + 1} [rad/s]" for j in range(n - 3))
                  + tuple(f"release-phase coefficient of tau^{s.name.split('_')[1]}, joint {s.name[1]} [rad]"
                          for row in w for s in row)
                  + tuple(f"interception coefficient of tau^{s.name.split('_')[1]}, joint {s.name[1]} [rad]"
                          for row in v for s in row)
-                 + ("release time t_r [s]", "flight time t_f = t_g - t_r [s]"))
+                 + ("release time t_r [s]", "flight time t_f = t_g - t_r [s]",
+                    "stop time t_s: the arm and the object come to rest at t_g + t_s [s]"))
 
     taken = {s.name for s in params} | {s.name for s in sigma} | {lam.name} | {s.name for s in arm.q + arm.qd}
     D = _Defs(taken)
@@ -317,34 +354,45 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
 
     # ---- release configuration: q3 from eq. (6) (see the module docstring)
     q_last = sympy.Symbol("_q_last", real=True)
-    tip = [fk[0].xreplace({q_sym[2]: q_last}), fk[1].xreplace({q_sym[2]: q_last})]
-    # last link's vector l3 e(θ3) = (∂y/∂q3, −∂x/∂q3); the wrist point does not depend on q3
+    tip = [fk[0].xreplace({q_sym[-1]: q_last}), fk[1].xreplace({q_sym[-1]: q_last})]
+    # last link's vector l_n e(θ_n) = (∂y/∂q_n, −∂x/∂q_n); the wrist point does not depend on q_n
     wrist = [sympy.expand(tip[0] - tip[1].diff(q_last)), sympy.expand(tip[1] + tip[0].diff(q_last))]
     if any(e.has(q_last) for e in wrist):
         raise ValueError("the arm's last joint is not a wrist (planar_arm geometry expected)")
     if sampled:
-        q3_r = released[2]
+        q_r = released
     else:
-        wrist = [at(e, (q1_r, q2_r, 0)) for e in wrist]
+        wrist = [at(e, released + (0,)) for e in wrist]
         Dx = D.add("D_x", direction * (bar_g[0] - wrist[0]))
         Dy = D.add("D_y", direction * (bar_g[1] + g * t_f ** 2 / 2 - wrist[1]))
-        a12 = q1_r + q2_r
-        q3_r = D.add("q3_r", sympy.atan2(-sympy.sin(a12) * Dx + sympy.cos(a12) * Dy,
-                                         sympy.cos(a12) * Dx + sympy.sin(a12) * Dy))
-    q_r = (q1_r, q2_r, q3_r)
+        a12 = sum(released, sympy.S.Zero)  # the absolute angle of link n − 1
+        q_r = released + (D.add(f"q{n}_r", sympy.atan2(-sympy.sin(a12) * Dx + sympy.cos(a12) * Dy,
+                                                       sympy.cos(a12) * Dx + sympy.sin(a12) * Dy)),)
     pose_r = D.vector("pr", [at(fk[i], q_r) for i in range(3)])
     vel_r = (D.add("vr_x", (bar_g[0] - pose_r[0]) / t_f),
              D.add("vr_y", (bar_g[1] - pose_r[1]) / t_f + g * t_f / 2),
              D.add("om_r", (bar_g[2] - pose_r[2]) / t_f))
-    J_r = sympy.Matrix(3, 3, [D.add(f"Jr{i + 1}{j + 1}", at(jac[i, j], q_r)) for i in range(3) for j in range(3)])
-    sol, _ = _solve3(J_r, vel_r)
-    qd_r = D.vector("qd_r", sol)
+
+    def joint_rates(prefix, q, vel, free):
+        """q̇ with J(q) q̇ = vel: joints 1 … n−3 at the sampled ``free`` rates, the last three
+        from the 3 × 3 block of J (adjugate solve)."""
+        m = n - 3
+        J3 = sympy.Matrix(3, 3, [D.add(f"{prefix}{i + 1}{j + 1}", at(jac[i, m + j], q))
+                                 for i in range(3) for j in range(3)])
+        rhs = [vel[i] - sum((at(jac[i, j], q) * free[j] for j in range(m)), sympy.S.Zero) for i in range(3)]
+        sol, _ = _solve3(J3, rhs)
+        return tuple(free) + tuple(sol)
+
+    qd_r = D.vector("qd_r", joint_rates("Jr", q_r, vel_r, qd_free_r))
 
     # ---- catch velocity: the bar's at t_g
-    vel_g = (vel_r[0], D.add("vg_y", vel_r[1] - g * t_f), vel_r[2])
-    J_g = sympy.Matrix(3, 3, [D.add(f"Jg{i + 1}{j + 1}", at(jac[i, j], q_g)) for i in range(3) for j in range(3)])
-    sol, _ = _solve3(J_g, vel_g)
-    qd_g = D.vector("qd_g", sol)
+    # the hand's velocity at t_g: the object's material point at the jaw centre (no slip), or
+    # its centre (the paper's eq. (2)); ω × r = ω (−r_y, r_x) with r = p_g − c_g = −(dx, dy)
+    if catch_velocity == "grasp":
+        vel_g = (D.add("vg_x", vel_r[0] + vel_r[2] * dy), D.add("vg_y", vel_r[1] - g * t_f - vel_r[2] * dx), vel_r[2])
+    else:
+        vel_g = (vel_r[0], D.add("vg_y", vel_r[1] - g * t_f), vel_r[2])
+    qd_g = D.vector("qd_g", joint_rates("Jg", q_g, vel_g, qd_free_g))
 
     # ---- release polynomials (τ = t/t_r) and the acceleration at release
     a = []
@@ -361,13 +409,23 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
                                      [q_g[j], t_f * qd_g[j]], v[j])
         b.append([D.add(f"b{j + 1}_{k}", c) if 3 <= k < 5 else c for k, c in enumerate(coeffs)])
 
+    # ---- stop phase (τ = (t − t_g)/t_s): C² from the catch, at rest with q̈ = 0 at τ = 1.
+    # Q = c0 + c1 τ + c2 τ² + c3 τ³ + c4 τ⁴ with Q'(1) = Q''(1) = 0:
+    # c4 = (c1 + c2)/2, c3 = −c1 − 4 c2/3.
+    qdd_g = D.vector("qdd_g", [_poly(b[j], one, 2) / t_f ** 2 for j in range(n)])
+    c_stop = []
+    for j in range(n):
+        c0, c1, c2 = q_g[j], t_s * qd_g[j], t_s ** 2 * qdd_g[j] / 2
+        c_stop.append([c0, c1, c2, D.add(f"s{j + 1}_3", -c1 - 4 * c2 / 3), D.add(f"s{j + 1}_4", (c1 + c2) / 2)])
+
     # ---- the hand's state at both ends recomputed from the polynomials (event constraints)
     def hand_state(prefix, coeffs, T):
         qe = D.vector(f"{prefix}q", [_poly(c, one, 0) for c in coeffs])
         qde = D.vector(f"{prefix}qd", [_poly(c, one, 1) / T for c in coeffs])
+        qdde = D.vector(f"{prefix}qdd", [_poly(c, one, 2) / T ** 2 for c in coeffs])
         pose = D.vector(f"{prefix}p", [at(fk[i], qe) for i in range(3)])
         vel = D.vector(f"{prefix}v", [sum(at(jac[i, j], qe) * qde[j] for j in range(n)) for i in range(3)])
-        return {"q": qe, "qd": qde, "pose": pose, "vel": vel}
+        return {"q": qe, "qd": qde, "qdd": qdde, "pose": pose, "vel": vel}
 
     motion_release = hand_state("mr_", a, t_r)
     motion_catch = hand_state("mc_", b, t_f)
@@ -387,7 +445,7 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
     # ---- phase joint motions (λ-dependent)
     phases = []
     for name, coeffs, start, T, prefix in (("release", a, sympy.S.Zero, t_r, "r"),
-                                           ("intercept", b, t_r, t_f, "i")):
+                                           ("intercept", b, t_r, t_f, "i"), ("stop", c_stop, t_r + t_f, t_s, "s")):
         qs = [D.vector(f"{prefix}q{'d' * order}_", [_poly(c, lam, order) / T ** order for c in coeffs])
               for order in range(4)]
         phases.append(PhaseMotion(name, start, T, *qs))
@@ -396,9 +454,11 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
     def relative(hand_pose, hand_vel, obj_pose, obj_vel):
         phi = hand_pose[2]
         ex, ey = obj_pose[0] - hand_pose[0], obj_pose[1] - hand_pose[1]
+        # "grasp": the object's material point at the hand's origin, v_c + ω (−r_y, r_x), r = −(ex, ey)
+        vx, vy = ((obj_vel[0] + obj_vel[2] * ey, obj_vel[1] - obj_vel[2] * ex) if catch_velocity == "grasp"
+                  else (obj_vel[0], obj_vel[1]))
         return (sympy.cos(phi) * ex + sympy.sin(phi) * ey, -sympy.sin(phi) * ex + sympy.cos(phi) * ey,
-                obj_pose[2] - phi,
-                hand_vel[0] - obj_vel[0], hand_vel[1] - obj_vel[1], hand_vel[2] - obj_vel[2])
+                obj_pose[2] - phi, hand_vel[0] - vx, hand_vel[1] - vy, hand_vel[2] - obj_vel[2])
 
     iq, iqd = phases[1].q, phases[1].qd
     hand_pose = tuple(at(fk[i], iq) for i in range(3))
@@ -413,12 +473,14 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
         release={"q": q_r, "qd": qd_r, "qdd": qdd_r, "pose": pose_r, "vel": vel_r},
         catch={"q": q_g, "qd": qd_g, "pose": pose_g, "vel": vel_g, "bar_pose": bar_g},
         bar={"pose": bar_pose, "vel": bar_vel, "catch_pose": bar_catch_pose, "catch_vel": bar_catch_vel,
-             "mass": m_o, "length": L_o, "inertia": m_o * L_o ** 2 / 12},
+             "mass": m_o, "length": L_o, "inertia": I_o, "radius": r_o, "width": w_o, "shape": obj.shape},
         motion_release=motion_release, motion_catch=motion_catch,
-        xi=xi, xi_catch=xi_catch, zeta=zeta, g=g, t_r=t_r, t_f=t_f,
+        xi=xi, xi_catch=xi_catch, zeta=zeta, g=g, t_r=t_r, t_f=t_f, t_s=t_s,
         options={"release_degree": release_degree, "intercept_degree": intercept_degree,
                  "direction": direction, "turns": turns, "release_orientation": release_orientation,
+                 "catch_velocity": catch_velocity, "object": obj.shape,
                  "limits": {"tau_max": tuple(tau_max), "q_min": tuple(q_min), "q_max": tuple(q_max),
                             "qd_max": tuple(qd_max), "floor": y_floor, "tol_release": tol_release,
-                            "tol_catch": tol_catch}},
+                            "tol_catch": tol_catch, "clearance": clearance, "r_link": r_link, "palm": palm,
+                            "a_sep": a_sep, "slip_max": slip_max}},
     )
