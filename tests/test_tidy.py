@@ -92,3 +92,78 @@ def test_expression_that_cancel_blows_up_is_returned_unchanged_and_small_ones_ar
     assert tidy(blown) == blown
     small = (sympy.sin(u)**2 + sympy.cos(u)**2) * r_o / (r_o * sympy.cos(v))
     assert tidy(small) == 1 / sympy.cos(v)
+
+
+# --- square roots of trigonometric radicands, and the Pythagorean reduction ---------------
+# An ellipsoid's |c_u|² = Q and the |w|² numerator P (latitude chart, semi-axes a, b, c):
+Q = a**2 * sympy.sin(u)**2 * sympy.cos(v)**2 + b**2 * sympy.sin(u)**2 * sympy.sin(v)**2 + c**2 * sympy.cos(u)**2
+P = (-a**2 * b**2 * sympy.cos(u)**2 + a**2 * b**2 - a**2 * c**2 * sympy.cos(u)**2 * sympy.cos(v)**2
+     + a**2 * c**2 * sympy.cos(u)**2 + b**2 * c**2 * sympy.cos(u)**2 * sympy.cos(v)**2)
+
+
+def _agree(e1, e2, points=25, seed=0):
+    """``e1`` and ``e2`` agree numerically (relative 1e-12) at random points where Q, P > 0."""
+    import random
+    rng = random.Random(seed)
+    symbols = sorted(e1.free_symbols | e2.free_symbols, key=lambda s: s.name)
+    f1, f2 = (sympy.lambdify(symbols, e, "math") for e in (e1, e2))
+    for _ in range(points):
+        values = {s: rng.uniform(0.5, 2.0) if s.is_positive else rng.uniform(-1.4, 1.4) for s in symbols}
+        x1, x2 = f1(*values.values()), f2(*values.values())
+        assert abs(x1 - x2) <= 1e-12 * (1 + abs(x1)), (e1, e2, values)
+
+
+def test_pythagorean_cancel_reduces_and_cancels_to_the_hand_derived_forms():
+    from gen.geometry.pythagoras import pythagorean_cancel
+    w = sympy.Symbol("w", positive=True)
+    # a b sin u cos u (sin²v + cos²v) / (w cos u) = a b sin u / w
+    e = (a * b * sympy.sin(u) * sympy.sin(v)**2 * sympy.cos(u) + a * b * sympy.sin(u) * sympy.cos(u) * sympy.cos(v)**2) \
+        / (w * sympy.cos(u))
+    assert sympy.simplify(pythagorean_cancel(e) - a * b * sympy.sin(u) / w) == 0
+    assert pythagorean_cancel(e).count_ops() == (a * b * sympy.sin(u) / w).count_ops()
+    # sin⁴ − cos⁴ = sin² − cos² (= (sin² − cos²)(sin² + cos²)): two terms, not one of degree 4
+    got = pythagorean_cancel(sympy.sin(u)**4 - sympy.cos(u)**4)
+    assert sympy.Poly(got, sympy.sin(u), sympy.cos(u)).total_degree() == 2
+    _agree(got, sympy.sin(u)**4 - sympy.cos(u)**4)
+    # a polynomial that is already shortest (Q) keeps its form
+    assert pythagorean_cancel(Q) == Q
+    # not a fraction of polynomials in sin/cos of symbols, or no trig at all: None
+    for other in (sympy.tan(u), sympy.sin(u + v), sympy.sqrt(a) * sympy.sin(u), a + b, sympy.Float(0.5) * sympy.sin(u)):
+        assert pythagorean_cancel(other) is None, other
+
+
+def test_surds_of_trig_radicands_are_held_whole_and_the_result_is_equal_and_not_longer():
+    """The ellipsoid's frame entries: the square roots are kept as they are (no rewritten
+    radicands), the Pythagorean factor of the numerator cancels, the value is unchanged."""
+    _fresh()
+    e = (a * b * sympy.sin(u) * sympy.sin(v)**2 * sympy.cos(u) + a * b * sympy.sin(u) * sympy.cos(u) * sympy.cos(v)**2) \
+        / (sympy.sqrt(P) * sympy.cos(u))
+    assert tidy(e) == a * b * sympy.sin(u) / sympy.sqrt(P)
+    shared = a * b * c / (Q * sympy.sqrt(P))  # trigsimp rewrote Q and P here into longer forms
+    assert tidy(shared) == shared
+    mixed = (a**2 - b**2) * sympy.sin(u) * sympy.sin(v) * sympy.cos(u) * sympy.cos(v) / (sympy.sqrt(Q) * sympy.sqrt(P))
+    got = tidy(-mixed)
+    assert sympy.count_ops(got) <= sympy.count_ops(mixed)
+    assert {p.base for p in got.atoms(sympy.Pow) if p.exp.is_Rational and p.exp.q == 2} == {Q, P}  # radicands as given
+    _agree(got, -mixed)
+    for result in (tidy(e), got):
+        assert not any(s.name.startswith("_tidy") for s in result.free_symbols)
+
+
+def test_tidy_fraction_gives_the_ellipsoids_w_squared_exactly_and_shorter():
+    """|c_v|² − (x·c_v)² of the ellipsoid, with |c_v|² and x·c_v = c_u·c_v/|c_u| written out
+    by hand from c(u, v) = (a sin u cos v, b sin u sin v, c cos u)."""
+    from gen.geometry.tidy import tidy_fraction
+    cu = sympy.Matrix([a * sympy.cos(u) * sympy.cos(v), b * sympy.cos(u) * sympy.sin(v), -c * sympy.sin(u)])
+    cv = sympy.Matrix([-a * sympy.sin(u) * sympy.sin(v), b * sympy.sin(u) * sympy.cos(v), 0])
+    w_sq = cv.dot(cv) - cu.dot(cv)**2 / cu.dot(cu)
+    _fresh()
+    got = tidy_fraction(w_sq)
+    _agree(got, w_sq)
+    # one fraction with the factor sin²u pulled out, so that positive_sqrt can take its root
+    numerator, denominator = sympy.fraction(got)
+    assert sympy.sin(u)**2 in sympy.Mul.make_args(numerator)
+    assert not denominator.has(sympy.Pow) or all(p.exp > 0 for p in denominator.atoms(sympy.Pow))
+    # Lagrange's identity: |w|² = |c_u × c_v|² / |c_u|², a closed form independent of the code
+    _agree(got, cu.cross(cv).dot(cu.cross(cv)) / cu.dot(cu))
+    assert all(p.exp.is_Integer for p in got.atoms(sympy.Pow))  # no roots brought in

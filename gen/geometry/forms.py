@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import sympy
 
 from .surface import Surface
-from .tidy import positive_sqrt, tidy
+from .tidy import positive_sqrt, tidy, tidy_fraction
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,10 @@ def surface_forms(surface: Surface, progress=None) -> SurfaceForms:
     say(f"frame: x · c_{b} and |w|")
     x_dot_cb = tidy(c_a.dot(c_b) / norm_a)
     w = c_b - x_dot_cb * x
-    norm_w = positive_sqrt(tidy(c_b.dot(c_b) - x_dot_cb**2), pos)
+    # An orthogonal chart (x · c_b = 0) tidies |c_b|² as it always has; a non-orthogonal
+    # one's |w|² is a fraction in sin/cos that the polynomial reduction handles fast.
+    norm_w_sq = c_b.dot(c_b) - x_dot_cb**2
+    norm_w = positive_sqrt(tidy(norm_w_sq) if x_dot_cb == 0 else tidy_fraction(norm_w_sq), pos)
     y = _tidied(w / norm_w, say, "frame y")
     normal = _tidied(c_a.cross(c_b) / (norm_a * norm_w), say, "normal N")
     say("metric form M")

@@ -4,12 +4,19 @@
 Expressions above ``OPS_LIMIT`` operations are returned unchanged: the emitter's CSE deals
 with their size. So are those that ``cancel`` blows up past ``OPS_LIMIT`` and more than
 ``GROWTH_LIMIT`` times their size, where ``trigsimp`` would be slow and gain nothing.
+
+A square root of a trigonometric expression that ``positive_sqrt`` could not take out (an
+ellipsoid's |c_u| and |w|: irreducible surds of already tidied radicands) is held as one
+positive symbol while the rest is simplified: walking into the radicand again is where the
+time went, and it gave back longer radicands than the tidied ones.
 """
 
 from __future__ import annotations
 
 import sympy
+from sympy.core.traversal import bottom_up
 
+from .pythagoras import pythagorean_cancel
 from .trigsimp import trigsimp
 
 OPS_LIMIT = 150
@@ -58,7 +65,60 @@ def _tidy(expr: sympy.Expr) -> sympy.Expr:
         # 141 → 893 operations); trigsimp on that costs seconds and does not give back
         # anything smaller, so the expression is left as it is, like a large one.
         return expr
+    surds = _trig_surds(expr)
+    if surds:
+        return _tidy_around_surds(expr, surds, ops)
     return sympy.factor_terms(trigsimp(cancelled))
+
+
+def _trig_surds(expr: sympy.Expr) -> list:
+    """The radicands P of the half-integer powers √P^k in ``expr`` whose P is trigonometric,
+    in sympy's default order (so the placeholders below are numbered deterministically)."""
+    bases = {p.base for p in expr.atoms(sympy.Pow)
+             if p.exp.is_Rational and p.exp.q == 2 and p.base.has(sympy.sin, sympy.cos)}
+    return sorted(bases, key=sympy.default_sort_key)
+
+
+def _tidy_around_surds(expr: sympy.Expr, radicands: list, ops: int) -> sympy.Expr:
+    """``expr`` as one fraction with each √P held as a positive placeholder w (√P^k → w^k),
+    its numerator and denominator reduced modulo sin² + cos² = 1, common factors cancelled,
+    then √P put back; ``expr`` itself when that is not shorter or not of this form.
+
+    Exact: w stands for the principal root of P, positive wherever the kernel is defined
+    (the domain check guards P > 0), and the rest is polynomial arithmetic. ``trigsimp`` is
+    not used here: with the radicands hidden its greedy measure prefers sums of angles
+    (``sin u sin v cos u cos v`` → ``(cos 2(u−v) − cos 2(u+v))/8``), which the frame's later
+    products and squares then blow up. The placeholders are plain symbols with reserved
+    names (not Dummies, whose numbering depends on what ran before): the result does not
+    depend on the run.
+    """
+    roots = {rad: sympy.Symbol(f"_tidy_surd_{i}", positive=True) for i, rad in enumerate(radicands)}
+
+    def held(node):
+        if node.is_Pow and node.exp.is_Rational and node.exp.q == 2 and node.base in roots:
+            return roots[node.base] ** int(2 * node.exp)
+        return node
+
+    inner = bottom_up(expr, held)
+    result = pythagorean_cancel(inner)
+    if result is None:
+        return expr
+    result = sympy.factor_terms(result).xreplace({w: sympy.sqrt(rad) for rad, w in roots.items()})
+    return result if sympy.count_ops(result) < ops else expr
+
+
+def tidy_fraction(expr: sympy.Expr) -> sympy.Expr:
+    """A fraction of polynomials in sines and cosines, cancelled and reduced modulo
+    sin² + cos² = 1 (:func:`gen.geometry.pythagoras.pythagorean_cancel`) without ``trigsimp``;
+    ``tidy(expr)`` when ``expr`` is not of that form.
+
+    For the square of a non-orthogonal chart's |w| (an ellipsoid's ``|c_v|² − (x·c_v)²``),
+    where ``trigsimp`` spends most of a second to find what the polynomial reduction finds
+    in a tenth of it.
+    """
+    expr = sympy.sympify(expr)
+    result = pythagorean_cancel(expr) if sympy.count_ops(expr) <= OPS_LIMIT else None
+    return tidy(expr) if result is None else sympy.factor_terms(result)
 
 
 def _canonical(expr: sympy.Expr):
