@@ -5,10 +5,13 @@ Expressions above ``OPS_LIMIT`` operations are returned unchanged: the emitter's
 with their size. So are those that ``cancel`` blows up past ``OPS_LIMIT`` and more than
 ``GROWTH_LIMIT`` times their size, where ``trigsimp`` would be slow and gain nothing.
 
-A square root of a trigonometric expression that ``positive_sqrt`` could not take out (an
-ellipsoid's |c_u| and |w|: irreducible surds of already tidied radicands) is held as one
-positive symbol while the rest is simplified: walking into the radicand again is where the
-time went, and it gave back longer radicands than the tidied ones.
+An expression with a square root of a trigonometric radicand that ``positive_sqrt`` could
+not take out (an ellipsoid's |c_u| and |w|: irreducible surds of already tidied radicands)
+is not given to ``trigsimp``: each root is held as one positive symbol and the rest is
+cancelled and reduced modulo sin² + cos² = 1 as polynomials (:mod:`.pythagoras`), and the
+result is kept only when shorter. ``trigsimp`` walking into the radicands again is where
+the time went, and it gave back longer radicands than the tidied ones. No other bundled
+example has such roots, so their simplification is unchanged.
 """
 
 from __future__ import annotations
