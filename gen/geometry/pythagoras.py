@@ -29,7 +29,7 @@ def pythagorean_cancel(expr: sympy.Expr):
     if not angles or len(angles) > MAX_ANGLES or not all(x.is_Symbol for x in angles):
         return None
     others = sorted(expr.free_symbols - set(angles), key=lambda s: s.name)
-    if expr.has(sympy.Function) and any(a.func not in (sympy.sin, sympy.cos) for a in expr.atoms(sympy.Function)):
+    if any(f.func not in (sympy.sin, sympy.cos) for f in expr.atoms(sympy.Function)):  # tan, exp, K(u, v) …
         return None
     pairs = [(sympy.sin(x), sympy.cos(x)) for x in angles]
     gens = list(others) + [g for pair in pairs for g in pair]
