@@ -167,3 +167,13 @@ def test_tidy_fraction_gives_the_ellipsoids_w_squared_exactly_and_shorter():
     # Lagrange's identity: |w|² = |c_u × c_v|² / |c_u|², a closed form independent of the code
     _agree(got, cu.cross(cv).dot(cu.cross(cv)) / cu.dot(cu))
     assert all(p.exp.is_Integer for p in got.atoms(sympy.Pow))  # no roots brought in
+
+
+def test_a_surd_next_to_functions_the_reduction_cannot_hold_still_gets_trigsimp():
+    """tan u (1 − sin²u) / √(cos u) is not a polynomial fraction in sin/cos: trigsimp still
+    runs and gives sin u cos u / √(cos u) (= sin u √(cos u)), not the input."""
+    _fresh()
+    e = sympy.tan(u) * (1 - sympy.sin(u)**2) / sympy.sqrt(sympy.cos(u))
+    got = tidy(e)
+    assert got != e and not got.has(sympy.tan)
+    _agree(got, sympy.sin(u) * sympy.sqrt(sympy.cos(u)))

@@ -70,7 +70,9 @@ def _tidy(expr: sympy.Expr) -> sympy.Expr:
         return expr
     surds = _trig_surds(expr)
     if surds:
-        return _tidy_around_surds(expr, surds, ops)
+        held = _tidy_around_surds(expr, surds, ops)
+        if held is not None:
+            return held
     return sympy.factor_terms(trigsimp(cancelled))
 
 
@@ -85,7 +87,8 @@ def _trig_surds(expr: sympy.Expr) -> list:
 def _tidy_around_surds(expr: sympy.Expr, radicands: list, ops: int) -> sympy.Expr:
     """``expr`` as one fraction with each √P held as a positive placeholder w (√P^k → w^k),
     its numerator and denominator reduced modulo sin² + cos² = 1, common factors cancelled,
-    then √P put back; ``expr`` itself when that is not shorter or not of this form.
+    then √P put back; ``expr`` itself when that is not shorter; ``None`` when the rest is not
+    a fraction of polynomials in sines and cosines (``tidy`` then runs ``trigsimp`` as usual).
 
     Exact: w stands for the principal root of P, positive wherever the kernel is defined
     (the domain check guards P > 0), and the rest is polynomial arithmetic. ``trigsimp`` is
@@ -105,7 +108,7 @@ def _tidy_around_surds(expr: sympy.Expr, radicands: list, ops: int) -> sympy.Exp
     inner = bottom_up(expr, held)
     result = pythagorean_cancel(inner)
     if result is None:
-        return expr
+        return None
     result = sympy.factor_terms(result).xreplace({w: sympy.sqrt(rad) for rad, w in roots.items()})
     return result if sympy.count_ops(result) < ops else expr
 
