@@ -7,7 +7,7 @@ every ``cos² x_i`` as ``1 − sin² x_i`` (each rewriting is exact: it changes 
 by a multiple of ``sin² x_i + cos² x_i − 1``). The common factors of each pair are
 cancelled, the numerator and the denominator are each rewritten again their shortest way
 (fewest terms), and the shortest fraction (sympy's ``count_ops``) is kept, the unrewritten
-one on ties. 3^k pairs for k angles, each a few dictionary passes and one polynomial gcd — no
+one on ties. 3^k pairs for k angles, each one polynomial gcd and 2·3^k dictionary passes — no
 ``trigsimp``, no ``factor``.
 """
 
