@@ -1,6 +1,6 @@
 """Reconstruction fit time: `python bench/reconstruct.py [--quick]`.
 
-k points on seed 000's object (f_00 = 1, f_10 = 0.4, f_20 = 0.1, radius noise σ = 0.003), spread
+k points on the object of Bicchi et al. (1995) (f_00 = 1, f_10 = 0.4, f_20 = 0.1, radius noise σ = 0.003), spread
 over the sphere, fitted at N = 9 (100 coefficients), λ = 0.002, r = 1, in the same run by:
 
 - `gen.reconstruct.fit.fit`: the stacked least-squares problem [A; √(kλ) D] f ≈ [y; 0] solved

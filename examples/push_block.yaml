@@ -1,7 +1,7 @@
 name: push_block
 description: >-
   A planar 2-R arm moves a square block across the floor by friction, pressing on its top
-  face (seed 003 chapter A, §5): the hand sticks to the block while the block slides
+  face (Robotics 2010, chapter A, §5): the hand sticks to the block while the block slides
   (dragging), or slides over the block while the block sticks (repositioning); nhgen
   simulate time-steps the frictional LCP of eqs. (49)-(52).
 contact_dynamics:

@@ -385,7 +385,8 @@ def test_the_nested_entry_runs_exactly_for_grouped_batches(regrasp, monkeypatch)
     ck.psi(lam[0], sigma[0, 0], threads=1)
     assert calls[-1] == (1, 11)
     calls.clear()
-    ck.psi(np.broadcast_to(lam, (9, 11, 1)).reshape(99, 1), np.broadcast_to(sigma, (9, 11, 13)).reshape(99, 13))
+    width = sigma.shape[-1]
+    ck.psi(np.broadcast_to(lam, (9, 11, 1)).reshape(99, 1), np.broadcast_to(sigma, (9, 11, width)).reshape(99, width))
     ck.psi(lam[:, :1], _sigma(rng, box, (1, 11)))  # σ varies along the last axis: no groups
     assert calls == []
 

@@ -1,4 +1,4 @@
-"""Contact-mode dynamics (seed 003 chapter A): a planar arm, a free body and frictional
+"""Contact-mode dynamics (Robotics 2010, chapter A): a planar arm, a free body and frictional
 contacts → the time-stepping kernels of eqs. (41)–(49).
 
     from gen.contactdyn import build_module     # the builder of the contact_dynamics kind

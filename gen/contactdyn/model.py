@@ -1,4 +1,4 @@
-"""The symbolic contact-dynamics model of a ``contact_dynamics:`` spec (seed 003 eqs. (41)–(49)).
+"""The symbolic contact-dynamics model of a ``contact_dynamics:`` spec (Robotics 2010, chapter A, eqs. (41)–(49)).
 
 Generalised coordinates ``ξ = (q1…qn, x_o, y_o[, th_o])`` (arm joints, then the free body's
 position and, for a rotating disc, its angle), velocities ``ν = (qd1…qdn, xd_o, yd_o[, thd_o])``;

@@ -1,4 +1,4 @@
-"""Hybrid time-stepping on generated contact-dynamics kernels (seed 003 §4–5).
+"""Hybrid time-stepping on generated contact-dynamics kernels (Robotics 2010, chapter A, §4–5).
 
     from gen.runtime import load_kernels
     from gen.planners.hybrid import step, simulate_task

@@ -1,4 +1,4 @@
-"""Linear complementarity problems of frictional contact (seed 003 eqs. (44)–(52); numpy only).
+"""Linear complementarity problems of frictional contact (Robotics 2010, chapter A, eqs. (44)–(52); numpy only).
 
 Two layers:
 

@@ -25,7 +25,7 @@ slope bound ``S_max`` serve all of them (the paper's eq. (14): ``Ψ_λ = max_i �
 - events (functions of σ only, constant in λ, ``∂/∂λ = 0``):
   ``release_parallel``: ``sin²α/tol_release² − 1``, α the angle between the last link and
   the hand's velocity at ``t_r`` (the paper's eq. (6)); ``catch``: ``‖ξ(t_g) − ζ‖²/tol_catch² − 1``
-  (the paper's eq. (5)), the angle part as ``2 − 2 cos Δθ``. Both are recomputed from the
+  (the paper's eq. (5)), the angle part as the chord ``(2 sin(Δθ/2))² = 2 − 2 cos Δθ``. Both are recomputed from the
   polynomials (FK at the phase ends), not taken from the construction that satisfies them.
   ``release_separation``: ``(a_sep − ρ̈_x)/g``, ρ̈_x the object's acceleration away from the
   palm along the opening axis at ``t_r`` (:func:`release_separation`); ``catch_slip{1,2}``:
@@ -312,7 +312,9 @@ def event_constraints(motion: RegraspMotion):
     cross = sympy.cos(phi) * vy - sympy.sin(phi) * vx
     parallel = cross ** 2 / ((vx ** 2 + vy ** 2 + sympy.Float(1e-12)) * lim["tol_release"] ** 2) - 1
     e = [motion.xi_catch[i] - motion.zeta[i] for i in range(6)]
-    dist2 = e[0] ** 2 + e[1] ** 2 + (2 - 2 * sympy.cos(e[2])) + e[3] ** 2 + e[4] ** 2 + e[5] ** 2
+    # the angle's chord 2 − 2 cos Δθ written as (2 sin(Δθ/2))²: the same value without the
+    # cancellation near Δθ = 0, which the division by tol_catch² (1e-6) would amplify a millionfold
+    dist2 = e[0] ** 2 + e[1] ** 2 + (2 * sympy.sin(e[2] / 2)) ** 2 + e[3] ** 2 + e[4] ** 2 + e[5] ** 2
     catch = dist2 / lim["tol_catch"] ** 2 - 1
     out = [("event.release_parallel", parallel), ("event.catch", catch),
            ("event.release_separation", (lim["a_sep"] - release_separation(motion)) / motion.g)]

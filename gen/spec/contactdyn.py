@@ -1,4 +1,4 @@
-"""The ``contact_dynamics:`` spec kind: a planar arm, one free body, frictional contacts (seed 003 §4–5).
+"""The ``contact_dynamics:`` spec kind: a planar arm, one free body, frictional contacts (Robotics 2010, chapter A, §4–5).
 
     name: push_block
     contact_dynamics:

@@ -811,7 +811,7 @@ def _psi_block(lam, sigma, params):
     out[70] = _t359*(_t393 - _t394)
     out[71] = _t359*(-_t277 - _t281 - _t285 - _t361)
     out[72] = -1 + (-_t395*mr_v1 + _t396*mr_v2)**2/((tol_release)**2*(_C0 + (mr_v1)**2 + (mr_v2)**2))
-    out[73] = -1 + ((mc_v3 - mr_v3)**2 + (_t398*mr_v3 + _t399)**2 + (_t398*_t402 + _t401*_t403 - zeta_x)**2 + (-_t398*_t403 + _t401*_t402 - zeta_y)**2 + (-_t401*mr_v3 + mc_v1 - mr_v1)**2 - 2*np.cos(mc_p3 - oc_th + zeta_th) + 2)/(tol_catch)**2
+    out[73] = -1 + ((mc_v3 - mr_v3)**2 + (_t398*mr_v3 + _t399)**2 + (_t398*_t402 + _t401*_t403 - zeta_x)**2 + (-_t398*_t403 + _t401*_t402 - zeta_y)**2 + (-_t401*mr_v3 + mc_v1 - mr_v1)**2 + 4*(np.sin((1/2)*mc_p3 - 1/2*oc_th + (1/2)*zeta_th))**2)/(tol_catch)**2
     out[74] = (-_t395*(-_t106*mr_qdd3 - _t107*mr_qdd2 - _t108*mr_qdd1 + _t113*_t404*l3 + 2*_t113*l3*mr_qd1*mr_qd3 + 2*_t113*l3*mr_qd2*mr_qd3 - _t117*_t405 - _t118*_t406 - _t119*_t407 - g) - _t396*(_t105*_t404*l3 + 2*_t105*l3*mr_qd1*mr_qd3 + 2*_t105*l3*mr_qd2*mr_qd3 + _t108*_t407 + _t113*l3*mr_qdd3 - _t117*mr_qdd2 - _t119*mr_qdd1 - _t405*_t408 - _t406*_t408*mr_qd2) + a_sep)/g
     out[75] = _t409*((_t399 + _t415 - mr_v3*(_t397 + _t414))**2 + (-_t412 + _t413 + mr_v3*(_t400 + _t411))**2) - 1
     out[76] = _t409*((_t412 + _t413 + mr_v3*(-_t411 + mc_p2 - oc_y))**2 + (-_t415 + mc_v2 - mr_v3*(-_t414 + mc_p1 - oc_x) - ocv_y)**2) - 1
