@@ -308,14 +308,19 @@ def _exact(kernel):
     return _EXACT[kernel.name]
 
 
+# Ψ has 80 constraints over 257 λ × 77 σ here; about 0.2 % of the (σ, λ) points need the exact check.
+MAX_EXACT_POINTS = 120
+
+
 def _close_to_numpy(nk, kernel, fc, args, what, rng):
     """C ≈ numpy to RTOL, plus the numpy kernel's own change under libmvec's 4-ulp moves of
-    its sin/cos/atan2 values (psi's catch constraint has 2 − 2 cos θ over tol_catch² = 1e-6,
-    which amplifies them ~1e6-fold). Where the two still differ by more (random signs need
-    not find the worst alignment; C prints powers of λ as products where numpy calls pow),
-    the exact value of the kernel's formula at that point (40-digit mpmath) decides: C's
+    its sin/cos/atan2 values (the constraints divide by small tolerances such as
+    tol_catch² = 1e-6, which amplify them). Where the two still differ by more (random signs
+    need not find the worst alignment; C prints powers of λ as products where numpy calls
+    pow), the exact value of the kernel's formula at that point (40-digit mpmath) decides: C's
     error may be at most 4 times numpy's (libmvec's 4 ulp against libm's 1), counting
-    numpy's as at least RTOL."""
+    numpy's as at least RTOL. At most MAX_EXACT_POINTS such points per call (the 40-digit
+    evaluation is slow); more means the sensitivity estimate misses something systematic."""
     fn = getattr(nk, kernel.name)
     expected = fn(*args)
     noise = np.nan_to_num(_function_value_sensitivity(nk, fn, args, {}, expected, rng))
@@ -324,12 +329,17 @@ def _close_to_numpy(nk, kernel, fc, args, what, rng):
     bound = RTOL * np.maximum(1.0, np.abs(expected)) + noise
     off = np.argwhere(np.nan_to_num(np.abs(got - expected) - bound) > 0)
     points = sorted({tuple(i[:expected.ndim - len(kernel.shape)]) for i in off})
-    assert len(points) <= 40, f"{what}: C and numpy differ beyond their tolerance at {len(points)} points"
+    assert len(points) <= MAX_EXACT_POINTS, f"{what}: C and numpy differ beyond their tolerance at {len(points)} points"
     batch = expected.shape[:expected.ndim - len(kernel.shape)]
     p = np.array(list(nk.PARAMS.values()))
     full = [np.broadcast_to(a, batch + a.shape[-1:]) for a in args] + [np.broadcast_to(p, batch + p.shape)] * (len(args) < 3)
     for point in points:
-        exact = _exact(kernel)(np.concatenate([a[point] for a in full])).reshape(kernel.shape)
+        # the batch estimate takes three random-sign draws; at a point that needs the exact
+        # check, numpy's 4-ulp sensitivity is estimated again from 32 draws on that point alone
+        one = [a[point] for a in full]
+        refined = _function_value_sensitivity(nk, fn, one, {}, fn(*one), rng, draws=32)
+        noise[point] = np.maximum(noise[point], np.nan_to_num(refined.reshape(kernel.shape)))
+        exact = _exact(kernel)(np.concatenate(one)).reshape(kernel.shape)
         # as accurate as numpy up to libmvec's 4 ulp against libm's 1 (and never worse than RTOL·4)
         numpy_error = np.maximum(np.abs(expected[point] - exact), RTOL * np.maximum(1.0, np.abs(exact)))
         err = np.abs(got[point] - exact) - 4 * numpy_error - noise[point]
