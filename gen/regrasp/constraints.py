@@ -47,6 +47,7 @@ import sympy
 
 from ..ir import AUXILIARY, Argument, Kernel, KernelModule, ModuleMetadata, column, parameter_argument
 from ..symbols import symbol
+from .derivative import Differentiator
 from .geometry import chain_points, object_ends, point_segment_distance2, uncrossed
 from .motion import PHASES, RegraspMotion
 
@@ -108,12 +109,13 @@ def lambda_derivative(entries, definitions, lam, prefix="d_"):
     """
     deriv: dict = {}
     new = []
+    partial = Differentiator()  # shared: the torques and distances repeat subtrees
 
     def total(expr):
         expr = sympy.sympify(expr)
-        out = expr.diff(lam) if expr.has(lam) else sympy.S.Zero
+        out = partial(expr, lam) if expr.has(lam) else sympy.S.Zero
         for s in sorted(expr.free_symbols & deriv.keys(), key=lambda s: s.name):
-            out += expr.diff(s) * deriv[s]
+            out += partial(expr, s) * deriv[s]
         return out
 
     for s, e in definitions:
