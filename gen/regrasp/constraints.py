@@ -51,6 +51,10 @@ from .derivative import Differentiator
 from .geometry import chain_points, object_ends, point_segment_distance2, uncrossed
 from .motion import PHASES, RegraspMotion
 
+# keeps the release angle's sine finite at zero hand speed [m²/s²]; exact (a Rational), so the
+# kernels hold no Float and the emitter's constant hoisting can memoise shared subtrees
+EPS_SPEED2 = sympy.Rational(1, 10 ** 12)
+
 KERNEL_NAMES = ("psi", "dpsi_dlam", "torques", "reference", "flight", "relative_state",
                 "release_state", "catch_state", "goal_time", "rest_time", "effort_density", "clearance")
 
@@ -312,7 +316,7 @@ def event_constraints(motion: RegraspMotion):
     phi = motion.motion_release["pose"][2]
     vx, vy = motion.motion_release["vel"][0], motion.motion_release["vel"][1]
     cross = sympy.cos(phi) * vy - sympy.sin(phi) * vx
-    parallel = cross ** 2 / ((vx ** 2 + vy ** 2 + sympy.Float(1e-12)) * lim["tol_release"] ** 2) - 1
+    parallel = cross ** 2 / ((vx ** 2 + vy ** 2 + EPS_SPEED2) * lim["tol_release"] ** 2) - 1
     e = [motion.xi_catch[i] - motion.zeta[i] for i in range(6)]
     # the angle's chord 2 − 2 cos Δθ written as (2 sin(Δθ/2))²: the same value without the
     # cancellation near Δθ = 0, which the division by tol_catch² (1e-6) would amplify a millionfold

@@ -12,9 +12,11 @@ one per (definition, λ-dependent symbol). Here the node rules are sympy's own f
 types that torques, polynomials and distances are made of — ``Add`` (sum of the arguments'
 derivatives), ``Mul`` (the Leibniz rule as ``Mul._eval_derivative_n_times`` writes it for
 n = 1), ``Pow`` (``Pow._eval_derivative``), ``Function`` subclasses that use
-``Function._eval_derivative`` (``sin``, ``cos``, … : ``fdiff(i) · ∂a_i/∂s``) — applied to
-memoised derivatives of the arguments; every other node (``Abs``, ``sign``, …) is handed
-to ``expr.diff(s)`` itself. A subtree whose arguments all have derivative 0 gets 0, which
+``Function._eval_derivative`` (``sin``, ``cos``, … : ``fdiff(i) · ∂a_i/∂s``), ``Abs`` of a
+real argument (``∂a/∂s · sign(a)``) — applied to memoised derivatives of the arguments;
+every other node is handed to ``expr.diff(s)`` itself. The one departure: a Leibniz term
+whose factor derivative is 0 is dropped, where sympy's Mul would turn it into NaN if another
+factor were provably infinite (no kernel expression has such a factor). A subtree whose arguments all have derivative 0 gets 0, which
 is what ``Derivative`` returns for an expression free of ``s``. The memo is keyed by the
 subtree's identity (``id``), not by equality: with sympy < 1.13 ``Float(2.0) == 2``, so an
 equality-keyed memo could hand ``2*x``'s result to ``2.0*x``.
@@ -58,9 +60,11 @@ class Differentiator:
             parts = [self(a, s) for a in args]
             if all(p is sympy.S.Zero for p in parts):
                 return sympy.S.Zero
-            # Mul._eval_derivative_n_times(s, 1): Σ_i Mul(a_1, …, ∂a_i, …, a_m), terms with
-            # ∂a_i = 0 included (Mul makes them 0)
-            return sympy.Add(*[sympy.Mul(*(args[:i] + [d] + args[i + 1:])) for i, d in enumerate(parts)])
+            # Mul._eval_derivative_n_times(s, 1): Σ_i Mul(a_1, …, ∂a_i, …, a_m). The terms with
+            # ∂a_i = 0 are left out: Mul makes them 0 after asking every other factor whether
+            # it is infinite (NaN then), a query on large subtrees that finite kernels never need
+            return sympy.Add(*[sympy.Mul(*(args[:i] + [d] + args[i + 1:]))
+                               for i, d in enumerate(parts) if d is not sympy.S.Zero])
         if isinstance(expr, sympy.Pow):
             dbase, dexp = self(expr.base, s), self(expr.exp, s)
             if dbase is sympy.S.Zero and dexp is sympy.S.Zero:
@@ -81,4 +85,9 @@ class Differentiator:
             except ArgumentIndexError:  # no closed-form partial: sympy's own (a Subs)
                 return expr.diff(s)
             return sympy.Add(*terms)
+        if isinstance(expr, sympy.Abs) and expr.args[0].is_extended_real:
+            # Abs._eval_derivative of a real argument: ∂a/∂s · sign(conjugate(a))
+            arg = expr.args[0]
+            darg = self(arg, s)
+            return sympy.S.Zero if darg is sympy.S.Zero else darg * sympy.sign(sympy.conjugate(arg))
         return expr.diff(s)

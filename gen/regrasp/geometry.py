@@ -21,7 +21,9 @@ from __future__ import annotations
 
 import sympy
 
-EPS_SEGMENT = sympy.Float(1e-12)  # keeps a zero-length segment (a sphere) finite: t = 0
+# keeps a zero-length segment (a sphere) finite: t = 0. Exact (a Rational, not Float(1e-12): the
+# same double in the kernels), so that kernels without Floats get the emitter's memoised hoisting
+EPS_SEGMENT = sympy.Rational(1, 10 ** 12)
 
 
 def chain_points(arm, q, palm):
