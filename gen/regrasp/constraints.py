@@ -131,8 +131,11 @@ def lambda_derivative(entries, definitions, lam, prefix="d_"):
     return tuple(new), tuple(total(e) for e in entries)
 
 
-def prune(definitions, outputs):
-    """The definitions that ``outputs`` need, transitively, in their original order."""
+def prune(definitions, outputs, free=None):
+    """The definitions that ``outputs`` need, transitively, in their original order.
+    ``free``: an optional dict (definition symbol → its expression's free symbols), filled
+    as it goes, for callers that prune the same definitions for many outputs."""
+    free = {} if free is None else free
     needed = set()
     for e in outputs:
         needed |= sympy.sympify(e).free_symbols
@@ -140,7 +143,9 @@ def prune(definitions, outputs):
     for s, e in reversed(list(definitions)):
         if s in needed:
             keep.append((s, e))
-            needed |= sympy.sympify(e).free_symbols
+            if s not in free:
+                free[s] = sympy.sympify(e).free_symbols
+            needed |= free[s]
     return tuple(reversed(keep))
 
 
@@ -311,7 +316,9 @@ def catch_slip(motion: RegraspMotion):
     return out
 
 
-def event_constraints(motion: RegraspMotion):
+def event_constraints(motion: RegraspMotion, hoist=None):
+    """``[(name, expr)]`` of the events; ``hoist(name) → (tag, expr) → symbol``: makes the
+    crossing test's products definitions ``cross_link<j>_<tag>`` (see :func:`uncrossed`)."""
     lim = motion.options["limits"]
     phi = motion.motion_release["pose"][2]
     vx, vy = motion.motion_release["vel"][0], motion.motion_release["vel"][1]
@@ -335,7 +342,8 @@ def event_constraints(motion: RegraspMotion):
         for j in range(motion.arm.n):
             link = sympy.sqrt((points[j + 1][0] - points[j][0]) ** 2 + (points[j + 1][1] - points[j][1]) ** 2)
             out.append((f"event.uncrossed_link{j + 1}",
-                        -uncrossed(points[j], points[j + 1], *ends) / (scale * link) ** 2))
+                        -uncrossed(points[j], points[j + 1], *ends, hoist and hoist(f"link{j + 1}"))
+                        / (scale * link) ** 2))
     return out
 
 
@@ -360,15 +368,45 @@ def regrasp_constraints(motion: RegraspMotion) -> ConstraintSet:
             return sym
         return make
 
+    # The torques, then the geometry's definitions, then Ψ itself in CSE'd form (chains of pieces
+    # tau_part<k>, geo_part<k>, psi_part<k>): each piece is small, so forward mode through them
+    # (lambda_derivative) stays linear in the chains' length, where the derivatives of the
+    # expanded expressions are ~5× their size (the torques', the distances'); the kernels that
+    # use them get the pieces as definitions.
+    chain, reduced = shared_pieces(definitions[len(motion.definitions):], "tau_part")
+    definitions = definitions[:len(motion.definitions)] + list(chain) + list(reduced)
+    n_torques = len(definitions)
     items = []
     for phase, tau in zip(motion.phases, torques):
         items += _phase_constraints(motion, phase, tau, hoist)
-    definitions = tuple(definitions)
-    items += event_constraints(motion)
+
+    def cross(name):  # the crossing test's products as definitions cross_<name>_<tag>
+        def make(tag, expr):
+            sym = symbol(f"cross_{name}_{tag}")
+            definitions.append((sym, expr))
+            return sym
+        return make
+
+    items += event_constraints(motion, cross)
+    chain, reduced = shared_pieces(definitions[n_torques:], "geo_part")
+    definitions = definitions[:n_torques] + list(chain) + list(reduced)
     names = tuple(n for n, _ in items)
-    psi = tuple(e for _, e in items)
+    chain, reduced = shared_pieces([(None, e) for _, e in items], "psi_part")
+    definitions = tuple(definitions) + chain
+    psi = tuple(e for _, e in reduced)
     dd, dpsi = lambda_derivative(psi, prune(definitions, psi), motion.lam)
     return ConstraintSet(names, psi, dpsi, definitions, dd, motion.lam, tuple(torques))
+
+
+def shared_pieces(definitions, prefix):
+    """``(chain, reduced)``: one CSE over the ``definitions``' expressions (``(symbol, expr)``
+    pairs). ``chain``: ordered ``(<prefix><k>, piece)`` (real symbols; each piece in earlier
+    pieces and the expressions' own symbols), ``reduced``: the definitions' symbols with their
+    expressions in the pieces (the same values up to rounding)."""
+    counter = iter(range(10 ** 9))
+    pieces = (symbol(f"{prefix}{k}") for k in counter)
+    replacements, exprs = sympy.cse([e for _, e in definitions], symbols=pieces, order="canonical")
+    return tuple(replacements), tuple((s, e) for (s, _), e in zip(definitions, exprs))
 
 
 def regrasp_module(name: str, motion: RegraspMotion, spec_hash: str = "0" * 64,
@@ -403,9 +441,11 @@ def regrasp_module(name: str, motion: RegraspMotion, spec_hash: str = "0" * 64,
     n_c = len(cs.names)
     n = motion.arm.n
 
+    free = {}  # definition symbol → free symbols, shared by the kernels' prunes (names are unique)
+
     def kernel(kname, args, entries, shape, output_name, doc, extra_defs=()):
         entries = list(entries)
-        used = prune(tuple(defs) + tuple(extra_defs), entries)
+        used = prune(tuple(defs) + tuple(extra_defs), entries, free)
         matrix = column(entries) if len(shape) == 1 else sympy.Matrix(shape[0], shape[1], entries)
         return Kernel(kname, args, matrix, shape, output_name, doc, definitions=used)
 

@@ -76,10 +76,15 @@ def cross2(u, v):
     return u[0] * v[1] - u[1] * v[0]
 
 
-def uncrossed(a, b, c, d):
+def uncrossed(a, b, c, d, hoist=None):
     """``max(s_c s_d, s_a s_b)``: ≥ 0 iff the segments ``[a, b]`` and ``[c, d]`` do not cross
-    (in general position), ``s_x`` the signed area of x against the other segment's line."""
+    (in general position), ``s_x`` the signed area of x against the other segment's line.
+    ``hoist(tag, expr) → symbol`` (tag ``"a"`` for ``s_c s_d``, ``"b"`` for ``s_a s_b``): makes
+    both products definitions, so that ``Abs`` acts on symbols (each rebuild of an ``Abs``
+    of the polynomials asks sign questions of all of them)."""
     u, v = (b[0] - a[0], b[1] - a[1]), (d[0] - c[0], d[1] - c[1])
     p1 = cross2(u, (c[0] - a[0], c[1] - a[1])) * cross2(u, (d[0] - a[0], d[1] - a[1]))
     p2 = cross2(v, (a[0] - c[0], a[1] - c[1])) * cross2(v, (b[0] - c[0], b[1] - c[1]))
+    if hoist is not None:
+        p1, p2 = hoist("a", p1), hoist("b", p2)
     return (p1 + p2 + sympy.Abs(p1 - p2)) / 2
