@@ -36,7 +36,12 @@ slope bound ``S_max`` serve all of them (the paper's eq. (14): ``Ψ_λ = max_i �
 ``∂Ψ/∂λ`` is derived symbolically by forward differentiation through the ordered
 definitions (:func:`lambda_derivative`): each λ-dependent definition ``s`` gets
 ``ds/dλ = ∂e/∂λ + Σ ∂e/∂s_j ds_j/dλ``, so the torque's derivative uses the jerk polynomial
-and ``∂τ/∂(q, q̇, q̈)`` without expanding the trajectory into the dynamics.
+and ``∂τ/∂(q, q̇, q̈)`` without expanding the trajectory into the dynamics. The torques, the
+clearance's and crossing test's definitions and Ψ itself are first put in CSE'd form
+(:func:`shared_pieces`: definitions ``tau_part<k>``, ``geo_part<k>``, ``psi_part<k>``), so the
+forward mode runs through small pieces (its size grows with the chain's length, not with the
+expanded products' depth), and each partial is taken by :class:`gen.regrasp.derivative.Differentiator`
+(sympy's rules, memoised subtrees).
 """
 
 from __future__ import annotations

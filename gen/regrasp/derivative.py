@@ -14,10 +14,11 @@ derivatives), ``Mul`` (the Leibniz rule as ``Mul._eval_derivative_n_times`` writ
 n = 1), ``Pow`` (``Pow._eval_derivative``), ``Function`` subclasses that use
 ``Function._eval_derivative`` (``sin``, ``cos``, … : ``fdiff(i) · ∂a_i/∂s``), ``Abs`` of a
 real argument (``∂a/∂s · sign(a)``) — applied to memoised derivatives of the arguments;
-every other node is handed to ``expr.diff(s)`` itself. The one departure: a Leibniz term
-whose factor derivative is 0 is dropped, where sympy's Mul would turn it into NaN if another
-factor were provably infinite (no kernel expression has such a factor). A subtree whose arguments all have derivative 0 gets 0, which
-is what ``Derivative`` returns for an expression free of ``s``. The memo is keyed by the
+every other node is handed to ``expr.diff(s)`` itself. A subtree whose arguments all have
+derivative 0 gets 0, which is what ``Derivative`` returns for an expression free of ``s``.
+The one departure: a Leibniz term whose factor derivative is 0 is dropped, where sympy's Mul
+would turn it into NaN if another factor were provably infinite (no kernel expression has
+such a factor). The memo is keyed by the
 subtree's identity (``id``), not by equality: with sympy < 1.13 ``Float(2.0) == 2``, so an
 equality-keyed memo could hand ``2*x``'s result to ``2.0*x``.
 """
