@@ -104,3 +104,42 @@ def read_names(reader, value, path, what) -> tuple[str, ...]:
         if name in names[:i]:
             raise reader.error(path + (i,), f"{what} used once", f"{name!r} again")
     return names
+
+
+# The dynamics layer's link values (gen.dynamics.planar_arm's Link), in this order.
+LINK_KEYS = ("length", "mass", "com", "inertia", "viscous")
+
+
+def constant_number(reader, value, path) -> float:
+    """A constant expression of the spec (parameters allowed) as a float."""
+    return float(reader.constant(value, path))
+
+
+def positive_number(reader, value, path, what) -> float:
+    """:func:`constant_number`, refused (located) unless > 0; ``what`` names it in the error."""
+    x = constant_number(reader, value, path)
+    if not x > 0:
+        raise reader.error(path, f"{what} > 0", f"{x:g}")
+    return x
+
+
+def read_links(reader, items, where) -> list[tuple[float, ...]]:
+    """The planar arm links ``[{length, mass, com, inertia, viscous}, …]`` at key path
+    ``where`` (``items`` already read as a sequence): one tuple per link in :data:`LINK_KEYS`
+    order; ``viscous`` defaults to 0 and may be 0, the others must be > 0."""
+    links = []
+    for i, item in enumerate(items):
+        at = where + (i,)
+        link = reader.mapping(item, at, "a link: {length, mass, com, inertia, viscous}")
+        reader.check_keys(link, at, ("length", "mass", "com", "inertia"), ("viscous",), "a link")
+        values = []
+        for key in LINK_KEYS:
+            if key == "viscous":
+                x = constant_number(reader, link.get(key, 0), at + (key,))
+                if x < 0:
+                    raise reader.error(at + (key,), "a viscous friction coefficient >= 0", f"{x:g}")
+            else:
+                x = positive_number(reader, link[key], at + (key,), f"a link {key}")
+            values.append(x)
+        links.append(tuple(values))
+    return links

@@ -34,13 +34,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .base import SpecBase, parameter_values, read_common
+from .base import SpecBase, constant_number, parameter_values, positive_number, read_common, read_links
 
 SHAPES = ("box", "disc")
 CONTACT_KINDS = ("hand_on_face", "body_on_ground")
 FACES = ("top", "bottom", "left", "right")
 MAX_LINKS = 3  # the arm's mass matrix is inverted symbolically (LU): n ≤ 3 keeps it small
-LINK_KEYS = ("length", "mass", "com", "inertia", "viscous")
 
 
 @dataclass(frozen=True)
@@ -123,30 +122,19 @@ def read_contact_dynamics_spec(reader, data: dict, text: str) -> ContactDynamics
     return ContactDynamicsSpec(**common, parameters=parameter_values(reader), source_text=text, contact=problem)
 
 
-def _number(reader, value, path) -> float:
-    return float(reader.constant(value, path))
-
-
-def _positive(reader, value, path, what) -> float:
-    x = _number(reader, value, path)
-    if not x > 0:
-        raise reader.error(path, f"{what} > 0", f"{x:g}")
-    return x
-
-
 def _vector(reader, value, path, n, what, allow_null=False):
     items = reader.sequence(value, path, f"a list of {n} numbers ({what})", n)
     out = []
     for i, item in enumerate(items):
-        out.append(None if (allow_null and item is None) else _number(reader, item, path + (i,)))
+        out.append(None if (allow_null and item is None) else constant_number(reader, item, path + (i,)))
     return tuple(out)
 
 
 def read_problem(reader, value, path=("contact_dynamics",)) -> ContactProblem:
     body = reader.mapping(value, path, "a mapping with dt, body and contacts")
     reader.check_keys(body, path, ("dt", "body", "contacts"), ("gravity", "arm", "task"), "contact_dynamics")
-    dt = _positive(reader, body["dt"], path + ("dt",), "a time step")
-    gravity = _number(reader, body.get("gravity", 9.81), path + ("gravity",))
+    dt = positive_number(reader, body["dt"], path + ("dt",), "a time step")
+    gravity = constant_number(reader, body.get("gravity", 9.81), path + ("gravity",))
     arm = _read_arm(reader, body["arm"], path + ("arm",)) if "arm" in body else None
     free = _read_body(reader, body["body"], path + ("body",))
     contacts = _read_contacts(reader, body["contacts"], path + ("contacts",), arm, free)
@@ -161,21 +149,7 @@ def _read_arm(reader, value, path) -> ArmSpec:
     items = reader.sequence(arm["links"], where, f"a list of 1 to {MAX_LINKS} links")
     if not 1 <= len(items) <= MAX_LINKS:
         raise reader.error(where, f"a list of 1 to {MAX_LINKS} links", f"{len(items)} links")
-    links = []
-    for i, item in enumerate(items):
-        at = where + (i,)
-        link = reader.mapping(item, at, "a link: {length, mass, com, inertia, viscous}")
-        reader.check_keys(link, at, ("length", "mass", "com", "inertia"), ("viscous",), "a link")
-        values = []
-        for key in LINK_KEYS:
-            if key == "viscous":
-                x = _number(reader, link.get(key, 0), at + (key,))
-                if x < 0:
-                    raise reader.error(at + (key,), "a viscous friction coefficient >= 0", f"{x:g}")
-            else:
-                x = _positive(reader, link[key], at + (key,), f"a link {key}")
-            values.append(x)
-        links.append(tuple(values))
+    links = read_links(reader, items, where)
     n = len(links)
     limits = {}
     for key in ("q_min", "q_max", "tau_min", "tau_max"):
@@ -196,17 +170,17 @@ def _read_body(reader, value, path) -> BodySpec:
     size = ("width", "height") if shape == "box" else ("radius",)
     reader.check_keys(body, path, ("shape", "mass", *size), ("rotates", "inertia", "force"),
                       f"contact_dynamics.body of shape {shape}")
-    mass = _positive(reader, body["mass"], path + ("mass",), "a mass")
+    mass = positive_number(reader, body["mass"], path + ("mass",), "a mass")
     rotates = reader.boolean(body.get("rotates", False), path + ("rotates",))
     if rotates and shape != "disc":
         raise reader.error(path + ("rotates",), "false for a box (only a disc may rotate)", "true")
-    width = _positive(reader, body["width"], path + ("width",), "a width") if shape == "box" else 0.0
-    height = _positive(reader, body["height"], path + ("height",), "a height") if shape == "box" else 0.0
-    radius = _positive(reader, body["radius"], path + ("radius",), "a radius") if shape == "disc" else 0.0
+    width = positive_number(reader, body["width"], path + ("width",), "a width") if shape == "box" else 0.0
+    height = positive_number(reader, body["height"], path + ("height",), "a height") if shape == "box" else 0.0
+    radius = positive_number(reader, body["radius"], path + ("radius",), "a radius") if shape == "disc" else 0.0
     if "inertia" in body and not rotates:
         raise reader.error(path + ("inertia",), "no inertia for a body that does not rotate (rotates: false)",
                            "an inertia")
-    inertia = (_positive(reader, body["inertia"], path + ("inertia",), "an inertia") if "inertia" in body
+    inertia = (positive_number(reader, body["inertia"], path + ("inertia",), "an inertia") if "inertia" in body
                else mass * radius ** 2 / 2)
     force = _vector(reader, body.get("force", [0, 0]), path + ("force",), 2, "(f_x, f_y) [N]")
     return BodySpec(shape, mass, width, height, radius, rotates, inertia, force)
@@ -229,7 +203,7 @@ def _read_contacts(reader, value, path, arm, body) -> tuple[ContactSpec, ...]:
         name = reader.identifier(c["name"], at + ("name",), "a contact name", reserved=True)
         if name in [o.name for o in out]:
             raise reader.error(at + ("name",), "a contact name used once", repr(name))
-        mu = _number(reader, c["mu"], at + ("mu",))
+        mu = constant_number(reader, c["mu"], at + ("mu",))
         if mu < 0:
             raise reader.error(at + ("mu",), "a friction coefficient mu >= 0", f"{mu:g}")
         if kind == "hand_on_face":
@@ -241,10 +215,10 @@ def _read_contacts(reader, value, path, arm, body) -> tuple[ContactSpec, ...]:
             face = reader.choice(c["face"], at + ("face",), FACES)
             out.append(ContactSpec(name, kind, mu, face=face))
         else:
-            angle = _number(reader, c.get("angle", 0), at + ("angle",))
+            angle = constant_number(reader, c.get("angle", 0), at + ("angle",))
             if not abs(angle) < math.pi / 2:
                 raise reader.error(at + ("angle",), "an incline angle with |angle| < pi/2", f"{angle:g}")
-            out.append(ContactSpec(name, kind, mu, angle=angle, height=_number(reader, c.get("height", 0),
+            out.append(ContactSpec(name, kind, mu, angle=angle, height=constant_number(reader, c.get("height", 0),
                                                                                at + ("height",))))
     return tuple(out)
 
@@ -263,16 +237,16 @@ def _read_task(reader, value, path, arm, body, contacts) -> ContactTask:
     if not names:
         raise reader.error(path + ("contact",), "the name of a hand_on_face contact", "a spec without one")
     contact = reader.choice(task["contact"], path + ("contact",), names)
-    l = _number(reader, task["l"], path + ("l",))
+    l = constant_number(reader, task["l"], path + ("l",))
     goal = _vector(reader, task["goal"], path + ("goal",), 2, "(x, l): body x and hand position along the face")
     press = _vector(reader, task.get("press", [10.0, 1.0]), path + ("press",), 2,
                     "desired normal forces (dragging, sliding) [N]")
     for i, f in enumerate(press):
         if not f > 0:
             raise reader.error(path + ("press", i), "a force > 0", f"{f:g}")
-    speed = _positive(reader, task.get("speed", 0.2), path + ("speed",), "a hand speed")
-    kp = _positive(reader, task.get("kp", 400.0), path + ("kp",), "a gain")
-    kd = _positive(reader, task.get("kd", 40.0), path + ("kd",), "a gain")
+    speed = positive_number(reader, task.get("speed", 0.2), path + ("speed",), "a hand speed")
+    kp = positive_number(reader, task.get("kp", 400.0), path + ("kp",), "a gain")
+    kd = positive_number(reader, task.get("kd", 40.0), path + ("kd",), "a gain")
     steps = reader.integer(task.get("max_steps", 1000), path + ("max_steps",), "a number of steps", 1)
     if steps > 100_000:
         raise reader.error(path + ("max_steps",), "at most 100000 steps", str(steps))

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields, replace
 
-from .base import SpecBase, parameter_values, read_common
+from .base import SpecBase, constant_number, parameter_values, positive_number, read_common, read_links
 from .objects import SHAPE_KEYS, SHAPES, GraspedObject
 
 def sigma_layout(n: int = 3, release_degree: int = 5, intercept_degree: int = 4,
@@ -50,7 +50,6 @@ SIGMA_NAMES = sigma_layout()
 MOTION_DEFAULTS = {"release_degree": 5, "intercept_degree": 4, "release_orientation": "solve",
                    "catch_velocity": "grasp", "direction": 1, "turns": 0}
 COSTS = ("time", "effort")
-LINK_KEYS = ("length", "mass", "com", "inertia", "viscous")
 N_JOINTS = 3  # the defaults' arm (RegraspTask's vectors); other n must state them
 MAX_JOINTS = 8
 _JOINT_VECTORS = ("q0", "tau_max", "q_min", "q_max", "qd_max")
@@ -126,17 +125,6 @@ class RegraspProblem:
         return tuple(hi for _, hi in self.box)
 
 
-def _number(reader, value, path) -> float:
-    return float(reader.constant(value, path))
-
-
-def _positive(reader, value, path, what) -> float:
-    x = _number(reader, value, path)
-    if not x > 0:
-        raise reader.error(path, f"{what} > 0", f"{x:g}")
-    return x
-
-
 @dataclass(frozen=True, kw_only=True)
 class RegraspSpec(SpecBase):
     """A ``regrasp:`` spec: ``regrasp`` holds the arm, the task, the box and the cost."""
@@ -181,7 +169,7 @@ def _read_motion(reader, value, path) -> dict:
             out[key] = reader.choice(raw, at, ("solve", "sample") if key == "release_orientation"
                                      else ("grasp", "centre"))
             continue
-        x = _number(reader, raw, at)
+        x = constant_number(reader, raw, at)
         low = {"release_degree": 3, "intercept_degree": 4, "turns": -3}.get(key)
         if key == "direction":
             if x not in (1, -1):
@@ -200,22 +188,8 @@ def _read_arm(reader, value, path):
     if not 3 <= len(items) <= MAX_JOINTS:
         raise reader.error(where, f"a list of 3 to {MAX_JOINTS} links (a planar n-R arm: the hand's pose "
                            "x, y, φ needs three joints)", f"{len(items)} links")
-    links = []
-    for i, item in enumerate(items):
-        at = where + (i,)
-        link = reader.mapping(item, at, "a link: {length, mass, com, inertia, viscous}")
-        reader.check_keys(link, at, ("length", "mass", "com", "inertia"), ("viscous",), "a link")
-        values = []
-        for key in LINK_KEYS:
-            if key == "viscous":
-                x = _number(reader, link.get(key, 0), at + (key,))
-                if x < 0:
-                    raise reader.error(at + (key,), "a viscous friction coefficient >= 0", f"{x:g}")
-            else:
-                x = _positive(reader, link[key], at + (key,), f"a link {key}")
-            values.append(x)
-        links.append(tuple(values))
-    gravity = _positive(reader, arm.get("gravity", 9.81), path + ("gravity",), "gravity")
+    links = read_links(reader, items, where)
+    gravity = positive_number(reader, arm.get("gravity", 9.81), path + ("gravity",), "gravity")
     return tuple(links), gravity
 
 
@@ -231,16 +205,16 @@ def _read_task(reader, value, path, n_joints=N_JOINTS) -> RegraspTask:
         if key in _JOINT_VECTORS or key == "zeta":
             n = 3 if key == "zeta" else n_joints
             items = reader.sequence(raw, at, f"a list of {n} numbers", n)
-            xs = tuple(_number(reader, x, at + (i,)) for i, x in enumerate(items))
+            xs = tuple(constant_number(reader, x, at + (i,)) for i, x in enumerate(items))
             if key in _POSITIVE:
                 for i, x in enumerate(xs):
                     if not x > 0:
                         raise reader.error(at + (i,), f"{key} > 0", f"{x:g}")
             values[key] = xs
         elif key in _POSITIVE:
-            values[key] = _positive(reader, raw, at, key)
+            values[key] = positive_number(reader, raw, at, key)
         else:
-            values[key] = _number(reader, raw, at)
+            values[key] = constant_number(reader, raw, at)
     result = RegraspTask(**values)
     for j, (lo, hi) in enumerate(zip(result.q_min, result.q_max)):
         if not lo < hi:
@@ -262,9 +236,9 @@ def _read_object(reader, value, path) -> GraspedObject:
         at = path + (key,)
         if key == "size":
             items = reader.sequence(body[key], at, "a list of 3 lengths [a (across the jaws), b (long axis), c]", 3)
-            values[key] = tuple(_positive(reader, x, at + (i,), "a box side") for i, x in enumerate(items))
+            values[key] = tuple(positive_number(reader, x, at + (i,), "a box side") for i, x in enumerate(items))
         else:
-            values[key] = _positive(reader, body[key], at, f"an object {key}")
+            values[key] = positive_number(reader, body[key], at, f"an object {key}")
     return GraspedObject(shape=shape, **values)
 
 
@@ -277,12 +251,12 @@ def _read_box(reader, value, path, names=SIGMA_NAMES):
     for name in names:
         at = path + (name,)
         if isinstance(box[name], list):
-            lo, hi = (_number(reader, x, at + (i,))
+            lo, hi = (constant_number(reader, x, at + (i,))
                       for i, x in enumerate(reader.sequence(box[name], at, "[lo, hi] or a fixed number", 2)))
             if not lo < hi:
                 raise reader.error(at, "[lo, hi] with lo < hi (a fixed entry is a number)", f"[{lo:g}, {hi:g}]")
         else:
-            lo = hi = _number(reader, box[name], at)
+            lo = hi = constant_number(reader, box[name], at)
         if name in ("t_r", "t_f", "t_s") and not lo > 0:
             raise reader.error(at, f"a positive time ({name} > 0)", f"[{lo:g}, {hi:g}]")
         out.append((lo, hi))

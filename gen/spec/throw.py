@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import sympy
 
 from ..symbols import symbol
-from .base import SpecBase, parameter_values, read_common
+from .base import SpecBase, constant_number, parameter_values, positive_number, read_common
 
 TIME = "t"
 MAX_LINKS = 4
@@ -90,17 +90,6 @@ def _is_link_name(name: str) -> bool:
     return name.startswith("l") and name[1:].isdigit()
 
 
-def _number(reader, value, path) -> float:
-    return float(reader.constant(value, path))
-
-
-def _positive(reader, value, path, what) -> float:
-    x = _number(reader, value, path)
-    if not x > 0:
-        raise reader.error(path, f"{what} > 0", f"{x:g}")
-    return x
-
-
 def _section(reader, body, key, path, required, optional=()):
     at = path + (key,)
     value = reader.mapping(body[key] if key in body else {}, at, f"a mapping with {', '.join(required + optional)}")
@@ -114,32 +103,32 @@ def read_throw(reader, value, path=("throw",)) -> ThrowProblem:
                       ("gravity", "limits", "noise"), "throw")
     links, joints, duration = _read_arm(reader, body["arm"], path + ("arm",))
     hand, at = _section(reader, body, "hand", path, ("open",))
-    t_open = _number(reader, hand["open"], at + ("open",))
+    t_open = constant_number(reader, hand["open"], at + ("open",))
     if not 0 <= t_open < duration:
         raise reader.error(at + ("open",), f"an opening time in [0, duration) = [0, {duration:g})", f"{t_open:g}")
     ball, at = _section(reader, body, "ball", path, ("mass", "radius", "start"))
-    mass = _positive(reader, ball["mass"], at + ("mass",), "a ball mass")
-    radius = _positive(reader, ball["radius"], at + ("radius",), "a ball radius")
-    start = _number(reader, ball["start"], at + ("start",))
+    mass = positive_number(reader, ball["mass"], at + ("mass",), "a ball mass")
+    radius = positive_number(reader, ball["radius"], at + ("radius",), "a ball radius")
+    start = constant_number(reader, ball["start"], at + ("start",))
     fingers, fat = _section(reader, body, "fingers", path, ("spacing", "length"))
-    spacing = _number(reader, fingers["spacing"], fat + ("spacing",))
+    spacing = constant_number(reader, fingers["spacing"], fat + ("spacing",))
     if not 0 <= spacing < 2 * radius:
         raise reader.error(fat + ("spacing",), f"a contact spacing in [0, 2 × ball radius) = [0, {2 * radius:g})",
                            f"{spacing:g}", "the ball rests on both fingers only if it is wider than their spacing")
-    length = _positive(reader, fingers["length"], fat + ("length",), "a finger length")
+    length = positive_number(reader, fingers["length"], fat + ("length",), "a finger length")
     if not 0 < start < length:
         raise reader.error(at + ("start",), f"a start position on the fingers, in (0, finger length = {length:g})",
                            f"{start:g}")
-    gravity = _positive(reader, body.get("gravity", 9.81), path + ("gravity",), "gravity")
+    gravity = positive_number(reader, body.get("gravity", 9.81), path + ("gravity",), "gravity")
     limits, at = _section(reader, body, "limits", path, (), ("speed", "acceleration"))
-    speed = _positive(reader, limits.get("speed", 6.0), at + ("speed",), "a speed limit")
-    accel = _positive(reader, limits.get("acceleration", 58.0), at + ("acceleration",), "an acceleration limit")
+    speed = positive_number(reader, limits.get("speed", 6.0), at + ("speed",), "a speed limit")
+    accel = positive_number(reader, limits.get("acceleration", 58.0), at + ("acceleration",), "an acceleration limit")
     target, at = _section(reader, body, "target", path, ("distance", "height", "radius"))
-    distance = _positive(reader, target["distance"], at + ("distance",), "a target distance")
-    height = _number(reader, target["height"], at + ("height",))
-    net = _positive(reader, target["radius"], at + ("radius",), "a net radius")
+    distance = positive_number(reader, target["distance"], at + ("distance",), "a target distance")
+    height = constant_number(reader, target["height"], at + ("height",))
+    net = positive_number(reader, target["radius"], at + ("radius",), "a net radius")
     noise, at = _section(reader, body, "noise", path, (), ("timing", "trials", "seed"))
-    sigma = _number(reader, noise.get("timing", 0.005), at + ("timing",))
+    sigma = constant_number(reader, noise.get("timing", 0.005), at + ("timing",))
     if not sigma >= 0:
         raise reader.error(at + ("timing",), "a timing noise σ >= 0 [s]", f"{sigma:g}")
     trials = reader.integer(noise.get("trials", 1000), at + ("trials",), "a number of trials", 1)
@@ -155,7 +144,7 @@ def _read_arm(reader, value, path):
     items = reader.sequence(arm["links"], where, f"a list of 1 to {MAX_LINKS} link lengths [m]")
     if not 1 <= len(items) <= MAX_LINKS:
         raise reader.error(where, f"a list of 1 to {MAX_LINKS} link lengths [m]", f"{len(items)} links")
-    links = tuple(_positive(reader, x, where + (i,), "a link length") for i, x in enumerate(items))
+    links = tuple(positive_number(reader, x, where + (i,), "a link length") for i, x in enumerate(items))
     where = path + ("joints",)
     items = reader.sequence(arm["joints"], where, f"a list of {len(links)} joint angle expressions in {TIME}",
                             len(links))
@@ -167,5 +156,5 @@ def _read_arm(reader, value, path):
         if not expr.free_symbols <= {symbol(TIME), *(symbol(n) for n in reader.parameters)}:
             raise reader.error(where + (i,), f"an expression in {TIME} and the parameters", str(expr))
         joints.append(expr)
-    duration = _positive(reader, arm["duration"], path + ("duration",), "a motion duration [s]")
+    duration = positive_number(reader, arm["duration"], path + ("duration",), "a motion duration [s]")
     return links, tuple(joints), duration
