@@ -21,8 +21,11 @@ uniform λ points in [0, 1] (all constraints — 80 since the physical ones and 
 With ``--compiled`` (issue 16, point 9) also, on one thread:
 
 - (d) the compiled C backend (``--backend c``, built with the system compiler): its batched
-  ``psi`` exactly as (a), ``threads=1`` (σ (B, 1, k) against λ (1, T, 1): the nested entry,
-  which evaluates what depends on σ and p only once per sample); and SKIP's
+  ``psi`` called as (a), ``threads=1`` (σ (B, 1, k) against λ (1, T, 1): the nested entry,
+  which evaluates what depends on σ and p only once per sample), in blocks of ``--c-block``
+  samples (default 25: a call's (25, T, 80) result, 4 MB, stays in the caches; at (a)'s 250
+  it is 41 MB of fresh pages to fault in and write to memory, which at ~0.2 µs a point of
+  kernel time is a fifth of a check's time); (d250) the same at (a)'s block; and SKIP's
   ``adaptive_check`` on it (d'); (d-flat) for reference, the same kernel's flat entry on σ
   and λ given per point ((B, T, k) and (B, T, 1), prepared before timing): every point
   evaluates everything;
@@ -63,12 +66,15 @@ UPPER = np.array([0.5, 2.2, 0.5, 2.2, 2.0, 3.0, 1.0, 3.0, 3.0, 3.0, 3.0, 1.0, 0.
 EPS_P = 1e-3
 
 
+CLOCK = time.perf_counter  # --clock cpu: time.thread_time
+
+
 def best_of(fn, repeats):
     best, result = float("inf"), None
     for _ in range(repeats):
-        began = time.perf_counter()
+        began = CLOCK()
         result = fn()
-        best = min(best, time.perf_counter() - began)
+        best = min(best, CLOCK() - began)
     return best, result
 
 
@@ -183,11 +189,18 @@ def main(argv=None):
     ap.add_argument("-n", type=int, default=None, help="samples N [1000; quick 200]")
     ap.add_argument("-t", type=int, default=257, help="uniform λ points T [257]")
     ap.add_argument("--block", type=int, default=250, help="samples per numpy kernel call [250]")
+    ap.add_argument("--c-block", type=int, default=25,
+                    help="samples per compiled-kernel call in (d) [25: its (25, T, n_c) result stays in cache]")
     ap.add_argument("--repeats", type=int, default=None, help="best of k [5; quick 2]")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--compiled", action="store_true",
                     help="also (d) the compiled C backend and (e) CasADi's compiled psi through buffer()")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="wall time, or this thread's CPU time (every row runs on this one thread, "
+                         "so on a loaded machine cpu is the steadier measure) [wall]")
     args = ap.parse_args(argv)
+    global CLOCK
+    CLOCK = time.thread_time if args.clock == "cpu" else time.perf_counter
     N = args.n or (200 if args.quick else 1000)
     T = args.t
     reps = args.repeats or (2 if args.quick else 5)
@@ -211,7 +224,7 @@ def main(argv=None):
     f_map = kc.psi.map(T)  # serial map: one call evaluates all T points
     n_c = len(k.CONSTRAINTS)
     print(f"regrasp3: {n_c} constraints, k = {LOWER.size}; N = {N} samples x T = {T} points; "
-          f"build+render+load {t_build:.1f} s; numpy block {args.block}; best of {reps}")
+          f"build+render+load {t_build:.1f} s; numpy block {args.block}, compiled block {args.c_block if args.compiled else '-'}; best of {reps}, {args.clock} clock")
 
     # ---- validation (a) vs (b), before any timing
     a = numpy_values(k, sigma, lam, p, args.block)
@@ -273,13 +286,17 @@ def main(argv=None):
             ("(c2') certified, bounds given", t_cstep, "stepping only"),
             ("(b') casadi point by point (reference)", t_pt * N / n_pt, f"first {n_pt} samples, scaled to N")]
     if args.compiled:
-        t_c, ok_c = best_of(lambda: numpy_checks(k1, sigma, lam, p, args.block), reps)
-        blocks = flat_blocks(sigma, lam, args.block)
+        t_c, ok_c = best_of(lambda: numpy_checks(k1, sigma, lam, p, args.c_block), reps)
+        t_c250, ok_c250 = best_of(lambda: numpy_checks(k1, sigma, lam, p, args.block), reps)
+        blocks = flat_blocks(sigma, lam, args.c_block)
         t_flat, ok_flat = best_of(lambda: _flat_timed(k1, blocks, p, len(sigma)), reps)
         t_buf, ok_buf = best_of(lambda: casadi_buffer_checks(f_ext_map, sigma, lam_row, p), max(1, min(reps, 3)))
         t_cskip, check_c = best_of(lambda: adaptive_check(k1, sigma, p, EPS_P, smax="grid"), max(1, min(reps, 3)))
-        assert np.array_equal(ok_c, dense_ok) and np.array_equal(ok_buf, dense_ok) and np.array_equal(ok_flat, dense_ok)
-        rows += [("(d) compiled C backend psi, N x T, 1 thread", t_c, f"{ok_c.sum()} feasible"),
+        assert (np.array_equal(ok_c, dense_ok) and np.array_equal(ok_c250, dense_ok)
+                and np.array_equal(ok_buf, dense_ok) and np.array_equal(ok_flat, dense_ok))
+        rows += [(f"(d) compiled C backend psi, block {args.c_block}, 1 thread", t_c, f"{ok_c.sum()} feasible"),
+                 (f"(d{args.block}) the same, block {args.block}", t_c250,
+                  f"result {args.block * T * n_c * 8 / 1e6:.0f} MB a call, fresh pages"),
                  ("(d-flat) its flat entry, sigma per point", t_flat, "reference: no per-sample hoisting"),
                  ("(d') SKIP adaptive_check on (d)", t_cskip,
                   f"{check_c.feasible.sum()} feasible (numpy: {check.feasible.sum()})"),
@@ -306,7 +323,8 @@ def main(argv=None):
         print(f"compiled Psi checks: (d)/(b) = {r_b:.1f}x (target >= 50x: {'met' if r_b >= 50 else 'NOT met'}); "
               f"(d)/(e) = {r_e:.1f}x (target >= 5x: {'met' if r_e >= 5 else 'NOT met'}); "
               f"(d)/(a) = {t_np / t_c:.1f}x; SKIP (d')/(c) = {t_skip / t_cskip:.1f}x; "
-              f"hoisting (d-flat)/(d) = {t_flat / t_c:.1f}x")
+              f"hoisting (d-flat)/(d) = {t_flat / t_c:.1f}x; at block {args.block}: (d{args.block})/(e) = "
+              f"{t_buf / t_c250:.1f}x")
         print(f"C library: {k_c.BUILD_INFO.get('flags', '')}")
         print("1-min load average: start {:.2f}, end {:.2f}".format(load_start[0], os.getloadavg()[0]))
     print(f"casadi {ca.__version__}, numpy {np.__version__}")
