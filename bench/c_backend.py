@@ -27,7 +27,8 @@ For sphere_on_sphere ``vector_fields`` and ``extended_fields`` and harmonic_on_p
 
 With ``--scaling`` only the C backend's thread scaling is measured instead: ``threads=1``
 against ``threads=2`` on the same buffer, the calls alternated (1, 2, 1, 2, …) so that a
-change of the machine's load hits both alike, medians of ``--repeat``; for the cases above
+change of the machine's load hits both alike, medians of ``--repeat``; each with a fresh
+result per call and into one preallocated result (``out=``); for the cases above
 and for the regrasp Ψ of examples/planar3r_regrasp.yaml through the nested entry (σ (N/257,
 1, 13) against 257 shared λ: threads split the samples).
 
@@ -259,10 +260,15 @@ def scaling(cases, sizes, repeat, tmp):
             assert np.array_equal(f(*args, **kw, threads=2), f(*args, **kw, threads=1))
             load0 = os.getloadavg()[0]
             t1, t2 = alternated(lambda: f(*args, **kw, threads=1), lambda: f(*args, **kw, threads=2), repeat)
+            # the same into one preallocated result (out=): no allocation, no first touch of fresh pages
+            buf = np.empty_like(f(*args, **kw, threads=1))
+            o1, o2 = alternated(lambda: f(*args, **kw, threads=1, out=buf), lambda: f(*args, **kw, threads=2, out=buf),
+                                repeat)
             rows.append({"example": name, "kernel": kname, "N": points, "c_1thread": t1, "c_2threads": t2,
-                         "load": (load0, os.getloadavg()[0])})
+                         "c_1thread_out": o1, "c_2threads_out": o2, "load": (load0, os.getloadavg()[0])})
             print(f"{name:18} {kname:16} N={points:>8}  1 thread {t1 * 1e3:.3g} ms, 2 threads {t2 * 1e3:.3g} ms, "
-                  f"2 thr / 1 = {t1 / t2:.2f}x (load {load0:.2f}-{os.getloadavg()[0]:.2f})", flush=True)
+                  f"2 thr / 1 = {t1 / t2:.2f}x; into out=: {o1 * 1e3:.3g} / {o2 * 1e3:.3g} ms, {o1 / o2:.2f}x "
+                  f"(load {load0:.2f}-{os.getloadavg()[0]:.2f})", flush=True)
     return rows
 
 

@@ -217,6 +217,8 @@ def test_without_a_compiler_the_numpy_kernels_are_used(built, tmp_path, monkeypa
         ck = load_kernels(folder, "c")
     x = np.random.default_rng(1).uniform(-1, 1, (50, 4))
     assert np.array_equal(ck.vector_fields(x, threads=2), nk.vector_fields(x))
+    out = np.empty((50, 4, 2))
+    assert ck.vector_fields(x, out=out) is out and np.array_equal(out, nk.vector_fields(x))  # out= kept
     assert not list(tmp_path.rglob("*.so"))
 
 
@@ -464,3 +466,56 @@ def test_few_groups_of_many_points_give_identical_results_on_threads(regrasp):
             assert np.array_equal(ck.psi(lam, sigma, threads=threads), one), (sigma.shape, threads)
         _close_to_numpy(nk, generated.module.kernel("psi"), functools.partial(ck.psi, threads=2), (lam, sigma),
                         f"psi {sigma.shape} x {lam.shape}", rng)
+
+
+def test_out_is_written_in_place_with_the_same_results(built):
+    """``out=``: the flat batch entry, the threaded split, the single-point path and a
+    column-selection kernel write the caller's array and return it, bit for bit what a fresh
+    call returns (the same C entries run; only the destination differs)."""
+    generated, _, _, ck = built["sphere_on_sphere"]
+    rng = np.random.default_rng(11)
+    x = _arguments("sphere_on_sphere", generated.module.kernel("vector_fields"), rng, 9001)[0]
+    for threads in (1, 2):
+        fresh = ck.vector_fields(x, threads=threads)
+        out = np.full(fresh.shape, np.nan)
+        assert ck.vector_fields(x, threads=threads, out=out) is out
+        assert np.array_equal(out, fresh), threads
+    point = np.full((5, 2), np.nan)
+    assert ck.vector_fields(x[0], out=point) is point and np.array_equal(point, ck.vector_fields(x[0]))
+    for k in generated.module.kernels:
+        if k.select is not None:  # a column selection: filled by a copy, same values
+            args = _arguments("sphere_on_sphere", k, rng, 7)
+            fresh = getattr(ck, k.name)(*args, **_kw(k))
+            out = np.empty_like(fresh)
+            assert getattr(ck, k.name)(*args, **_kw(k), out=out) is out and np.array_equal(out, fresh), k.name
+            break
+
+
+def test_out_must_fit_exactly(built):
+    _, _, _, ck = built["sphere_on_sphere"]
+    x = np.random.default_rng(12).uniform(-0.5, 0.5, (10, 5))
+    bad = {"wrong shape": np.empty((10, 2, 5)), "float32": np.empty((10, 5, 2), dtype=np.float32),
+           "not contiguous": np.empty((10, 5, 4))[..., ::2], "a list": [[0.0] * 2] * 50}
+    readonly = np.empty((10, 5, 2))
+    readonly.flags.writeable = False
+    bad["read-only"] = readonly
+    for what, out in bad.items():
+        with pytest.raises(ValueError, match="out must"):
+            ck.vector_fields(x, out=out)
+    shared = np.zeros((10, 5, 2))
+    with pytest.raises(ValueError, match="share memory"):
+        ck.vector_fields(shared[:, :, 0], out=shared)  # the states are a view of out
+
+
+def test_out_through_the_nested_entry(regrasp):
+    """Grouped batches (one σ per group against shared λ) write ``out`` through the nested
+    entry; the values equal a fresh call's, on one and two threads."""
+    _, nk, ck, box = regrasp
+    rng = np.random.default_rng(13)
+    sigma = _sigma(rng, box, (300, 1))
+    lam = np.linspace(0.0, 1.0, 33)[None, :, None]
+    for threads in (1, 2):
+        fresh = ck.psi(lam, sigma, threads=threads)
+        out = np.full(fresh.shape, np.nan)
+        assert ck.psi(lam, sigma, threads=threads, out=out) is out
+        assert np.array_equal(out, fresh, equal_nan=True), threads
