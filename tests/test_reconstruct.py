@@ -78,13 +78,91 @@ def test_bad_data_errors_name_the_problem():
         fit(u, np.zeros_like(u), radius(TRUE, u, 0 * u), degree=3, lam=0.002)
 
 
-def test_gcv_picks_a_small_lambda_and_uncertainties_cover_the_error():
+def _equal_weight_design(azimuths=8):
+    """Points on which the equal-weight mean is the sphere's mean, exactly, for every function
+    of degree ≤ 5 in t = sin v and of trigonometric degree < ``azimuths`` in u: t at the nodes of
+    5-point Chebyshev (equal-weight) quadrature on [−1, 1] (0, ±a, ±b with a² + b² = 5/6,
+    a⁴ + b⁴ = 1/2, from matching the moments of t² and t⁴; odd moments vanish by symmetry),
+    u equispaced. Products of two harmonics of degree ≤ 2 have degree ≤ 4 in t (with the
+    (1 − t²)^m factor) and ≤ 4 in u, so there (1/k) Σ Y_a Y_b = δ_ab / 4π exactly."""
+    root = math.sqrt(25 / 36 - 4 * 7 / 72)  # a², b² are the roots of x² − (5/6) x + 7/72
+    a, b = math.sqrt((5 / 6 - root) / 2), math.sqrt((5 / 6 + root) / 2)
+    t = np.array([0.0, a, -a, b, -b])
+    assert abs(np.mean(t ** 2) - 1 / 3) < 1e-15 and abs(np.mean(t ** 4) - 1 / 5) < 1e-15  # ∫t^j dt / 2
+    u = -np.pi + 0.3 + 2 * np.pi * np.arange(azimuths) / azimuths
+    U, T = np.meshgrid(u, t)
+    return U.ravel(), np.arcsin(T.ravel())
+
+
+@pytest.mark.parametrize("lam, r", [(0.002, 1.0), (0.05, 1.0), (0.05, 2.0), (3.0, 0.5)])
+def test_penalty_shrinks_degree_l_by_one_over_one_plus_lambda_l_l_plus_1_to_the_r(lam, r):
+    """The objective (1/k) Σ res² + (λ/4π) Σ [l(l+1)]^r f² (both terms means over the sphere):
+    where the data's mean is the sphere's mean, AᵀA/k = I/4π and the minimiser is
+    f_ls = f_ls_true / (1 + λ [l(l+1)]^r) — whatever the basis normalisation, λ = 0.002 costs
+    0.4 % at l = 1. (The former scaling without 1/4π shrank by 1/(1 + 4πλ[l(l+1)]^r): 4.8 %.)"""
+    u, v = _equal_weight_design()
+    truth = {(0, 0): 1.0, (1, 0): 0.4, (2, 0): 0.1, (1, 1): 0.05, (1, -1): -0.03, (2, -2): 0.03, (2, 1): -0.02}
+    F = fit(u, v, radius(truth, u, v), degree=2, lam=lam, r=r)
+    for (l, s), f in F.as_dict().items():
+        expected = truth.get((l, s), 0.0) / (1 + lam * (l * (l + 1.0)) ** r)
+        assert abs(f - expected) < 1e-13, (l, s, f, expected)
+
+
+def test_gcv_chooses_the_lambda_that_minimises_the_expected_error():
+    """On data spread uniformly over the sphere (k points, noise σ) a coefficient's estimate is
+    s_l (f + noise) with s_l = 1/(1 + λ l(l+1)) and noise variance 4πσ²/k, so the expected
+    mean-square radial error is (1/4π) Σ_ls [(1 − s_l)² f_ls² + s_l² 4πσ²/k]; GCV, which does
+    not know f or σ, must pick (in the fit's scale) about the λ that minimises it, computed here
+    on a fine grid. The coefficient uncertainties then cover the errors."""
     u, v = _sphere_points(5000)
+    k, sigma, N = u.size, 0.003, 9
     rng = np.random.default_rng(3)
-    F = fit(u, v, radius(TRUE, u, v) + rng.normal(0, 0.003, u.size), degree=9, lam="gcv")
+    F = fit(u, v, radius(TRUE, u, v) + rng.normal(0, sigma, k), degree=N, lam="gcv")
+    grid = np.logspace(-8, 0, 4001)
+    risk = np.zeros_like(grid)
+    for l, s in indices(N):
+        shrink = 1 / (1 + grid * l * (l + 1))
+        risk += (1 - shrink) ** 2 * TRUE.get((l, s), 0.0) ** 2 + shrink ** 2 * 4 * math.pi * sigma ** 2 / k
+    best = grid[np.argmin(risk)]
+    # to first order in λ the minimiser is (4πσ²/k) Σ_ls l(l+1) / Σ_ls f_ls² [l(l+1)]² ≈ 1.1e-4
+    first_order = (4 * math.pi * sigma ** 2 / k * sum(l * (l + 1) for l, _ in indices(N))
+                   / sum(f * f * (l * (l + 1)) ** 2 for (l, _), f in TRUE.items()))
+    assert abs(best / first_order - 1) < 0.1, (best, first_order)
+    assert abs(math.log(F.lam / best)) < math.log(1.5), (F.lam, best)
     err = np.array([F.as_dict()[ls] - TRUE.get(ls, 0.0) for ls in F.index])
-    assert F.lam < 1e-3
     assert np.mean(np.abs(err) < 3 * F.sigma) > 0.9
+
+
+def _sphere_rms(fn):
+    """RMS of fn(u, v) over the sphere by a product rule exact for band-limited functions of
+    degree ≤ 9 squared (degree 18): 10 Gauss–Legendre nodes in t = sin v, 19+ equispaced u."""
+    t, w = np.polynomial.legendre.leggauss(10)
+    u = 2 * np.pi * np.arange(24) / 24
+    U, T = np.meshgrid(u, t)
+    W = np.broadcast_to(w[:, None], U.shape) / (2 * len(u))  # weights summing to 1
+    return float(np.sqrt(np.sum(W * fn(U, np.arcsin(T)) ** 2)))
+
+
+def test_degree_seven_under_fits_an_object_with_degree_eight_and_nine_detail():
+    """Seed 000's object has degree 2, so every N ≥ 2 contains it: N = 7 cannot under-fit it
+    (the ordering of Fig. 4 is shown on it for λ in the exploration test). Here the object is
+    the seed's plus small degree-8 and -9 terms, which N = 7 cannot represent: on uniform data
+    (noise σ = 1 %, λ = 0.002) its fit leaves their whole RMS √((f_80² + f_9,-3²)/4π) as radial
+    error (orthogonal harmonics), while N = 9 keeps them up to the shrinkage 1/(1 + λ l(l+1))
+    (13 % and 15 % lost), plus the noise of 100 coefficients √(100·σ²/k) and the 0.4 % / 1.2 %
+    rounding of f_10, f_20 — a closed-form prediction the N = 9 error meets to 15 %."""
+    truth = {**TRUE, (8, 0): 0.03, (9, -3): 0.02}
+    u, v = _sphere_points(20000, seed=6)
+    k, sigma, lam = u.size, 0.003, 0.002
+    rho = radius(truth, u, v) + np.random.default_rng(7).normal(0, sigma, k)
+    error = {N: _sphere_rms(lambda U, V, F=fit(u, v, rho, N, lam): F.radius(U, V) - radius(truth, U, V))
+             for N in (7, 9)}
+    unrepresentable = math.sqrt((0.03 ** 2 + 0.02 ** 2) / (4 * math.pi))
+    lost = {(l, s): f * lam * l * (l + 1) / (1 + lam * l * (l + 1)) for (l, s), f in truth.items()}
+    predicted_9 = math.sqrt(sum(x * x for x in lost.values()) / (4 * math.pi) + 100 * sigma ** 2 / k)
+    assert abs(error[7] / unrepresentable - 1) < 0.1, (error[7], unrepresentable)
+    assert abs(error[9] / predicted_9 - 1) < 0.15, (error[9], predicted_9)
+    assert error[7] > 4 * error[9]
 
 
 @pytest.fixture(scope="module")
@@ -109,20 +187,47 @@ def test_dead_reckoned_points_match_truth_without_noise(kernels):
     assert points.drift["orientation_rad_max"] < 1e-5
 
 
+def _touched_cells_rms(u, v, fn, bands=12, sectors=24, n=200_000, seed=11):
+    """RMS of fn over the equal-area cells (bands of equal Δ sin v × sectors in u) that hold
+    data points (u, v), by uniform Monte Carlo over the sphere restricted to those cells."""
+    def cell(uu, vv):
+        b = np.clip(((np.sin(vv) + 1) / 2 * bands).astype(int), 0, bands - 1)
+        s = np.clip((np.mod(uu + np.pi, 2 * np.pi) / (2 * np.pi) * sectors).astype(int), 0, sectors - 1)
+        return b * sectors + s
+    touched = np.zeros(bands * sectors, bool)
+    touched[cell(u, v)] = True
+    uq, vq = _sphere_points(n, seed=seed)
+    keep = touched[cell(uq, vq)]
+    return float(np.sqrt(np.mean(fn(uq[keep], vq[keep]) ** 2))), float(touched.mean())
+
+
 @pytest.mark.slow
 def test_exploration_of_the_papers_object_one_percent_noise(kernels):
-    """σ = 0.003 = 1 % of the object's mean radius (≈ 0.3); 40 000 samples, 40 s of rolling."""
+    """Seed 000 Fig. 4's λ ordering on the seed's object (f_00 = 1, f_10 = 0.4, f_20 = 0.1),
+    explored with σ = 0.003 = 1 % of its mean radius (≈ 0.3): 40 000 samples, 40 s of rolling.
+
+    N = 9, λ = 0.002: every coefficient within 0.01 of the truth and the RMS radial error, over
+    the part of the sphere the exploration touched, no larger than the noise. (The rolling never
+    reaches the caps |v| > 72°, ~5 % of the sphere; there the surface is extrapolated, and over the
+    whole sphere the error is 0.0038.) λ = 0.05 over-rounds measurably: on uniform coverage it
+    would shrink f_10 by 9 % and f_20 by 23 % (1/(1 + λ l(l+1))), an RMS error of 0.012; on this
+    coverage both coefficients lose more than the 0.01 tolerance and the error is several times
+    λ = 0.002's and above the noise. GCV's λ meets the first point too."""
     _, points = _reckon(kernels, 40000, 0.003, 1, 0.001)
-    u, v = _sphere_points(20000, seed=9)
+    sigma = 0.003
     results = {}
-    for N, lam in ((9, "gcv"), (9, 0.002), (7, 0.002), (9, 0.05)):
-        F = fit(points.u, points.v, points.rho, N, lam)
-        coef = max(abs(f - TRUE.get(ls, 0.0)) for ls, f in F.as_dict().items())
-        rms = float(np.sqrt(np.mean((F.radius(u, v) - radius(TRUE, u, v)) ** 2)))
-        results[N, lam] = (coef, rms)
-    assert results[9, "gcv"][0] < 0.01 and results[9, "gcv"][1] <= 0.003
-    # the paper's ordering: heavy regularisation over-rounds far more than λ = 0.002
-    assert results[9, 0.05][1] > 3 * results[9, 0.002][1]
+    for lam in ("gcv", 0.002, 0.05):
+        F = fit(points.u, points.v, points.rho, 9, lam)
+        coefficients = F.as_dict()
+        worst = max(abs(f - TRUE.get(ls, 0.0)) for ls, f in coefficients.items())
+        rms, touched = _touched_cells_rms(points.u, points.v, lambda U, V: F.radius(U, V) - radius(TRUE, U, V))
+        results[lam] = (worst, rms, coefficients)
+    assert touched > 0.8
+    for lam in ("gcv", 0.002):
+        assert results[lam][0] < 0.01 and results[lam][1] <= sigma, (lam, results[lam][:2])
+    heavy = results[0.05][2]
+    assert heavy[1, 0] < TRUE[1, 0] - 0.01 and heavy[2, 0] < TRUE[2, 0] - 0.01  # rounded towards the mean radius
+    assert results[0.05][1] > max(3 * results[0.002][1], sigma)
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -1,19 +1,33 @@
 """Regularised spherical-harmonic fit of a radius function (Bicchi et al. 1995, eq. (8)).
 
-Minimises  J(f) = (1/k) Σ_i (ρ_i − Σ_ls f_ls Y_ls(u_i, v_i))² + λ Σ_ls [l(l+1)]^r f_ls²
+Minimises, with nhgen's orthonormal harmonics Y_ls (∫ Y_ls² dΩ = 1, the spec's normalisation),
+
+    J(f) = (1/k) Σ_i (ρ_i − Σ_ls f_ls Y_ls(u_i, v_i))²  +  (λ/4π) Σ_ls [l(l+1)]^r f_ls²
+
 over all (l, s) with l ≤ N (s ≠ 0 included; ``zonal=True`` keeps only s = 0, for an object
 known to be a body of revolution about the body z axis — what the triangular planner needs).
-Scaling: k·J = ‖y − A f‖² + kλ‖D f‖² with D = diag([l(l+1)]^{r/2}), so the minimiser solves the stacked least-squares problem
-[A; √(kλ) D] f ≈ [y; 0]. It is reduced by a QR of [A | y] (Householder, built in row chunks) to
-[R; √(kλ) D] f ≈ [Qᵀy; 0], M × M, and solved with ``np.linalg.lstsq`` (SVD) — never the normal
-equations (AᵀA + λkD²)⁻¹Aᵀy, whose condition number is the square. Y_ls is nhgen's basis
-(:mod:`gen.reconstruct.harmonics`). ``lam="gcv"`` chooses λ by generalised cross-validation
-GCV(λ) = k ‖y − A f_λ‖² / (k − tr H_λ)² computed from the SVD of the stacked (R; √(kλ) D)
-after one QR of A.
 
-Defaults: N = 9, λ = 0.002 (the paper's Fig. 4 values), r = 1 (not given there). With this
-(1/k) scaling and orthonormal Y_ls a coefficient of degree l is shrunk by about
-1 / (1 + 4πλ[l(l+1)]^r) on well-covered data: 4.8 % for l = 1 at λ = 0.002, r = 1.
+Scaling (the paper's U_ls, hence its λ's scale, cannot be read): both terms are means over the
+sphere. On data spread over the sphere the data term (1/k) Σ res² estimates (1/4π) ∫ res² dΩ,
+and the penalty is λ (1/4π) ∫ ρ (−Δ)^r ρ dΩ = (λ/4π) Σ [l(l+1)]^r f_ls² (Y_ls are the
+eigenfunctions of −Δ, eigenvalue l(l+1)). Equivalently J is the paper's formula exactly in
+harmonics normalised to mean square 1 over the sphere (√(4π) Y_ls, the "4π-normalised"
+convention of geodesy). So λ is dimensionless and does not depend on the basis normalisation,
+and on uniformly covered data a degree-l coefficient is shrunk by the factor
+
+    1 / (1 + λ [l(l+1)]^r)          (0.4 % for l = 1, 1.2 % for l = 2 at λ = 0.002, r = 1;
+                                      9 % and 23 % at λ = 0.05).
+
+Solve: k·J = ‖y − A f‖² + w² ‖D f‖² with w = √(kλ/4π) (:func:`penalty_weight`) and
+D = diag([l(l+1)]^{r/2}), i.e. the stacked least-squares problem [A; w D] f ≈ [y; 0]. It is
+reduced by a QR of [A | y] (Householder, built in row chunks) to [R; w D] f ≈ [Qᵀy; 0],
+M × M, and solved with ``np.linalg.lstsq`` (SVD) — never the normal equations
+(AᵀA + w² D²)⁻¹Aᵀy, whose condition number is the square. Y_ls is nhgen's basis
+(:mod:`gen.reconstruct.harmonics`). ``lam="gcv"`` chooses λ (in this scale) by generalised
+cross-validation GCV(λ) = k ‖y − A f_λ‖² / (k − tr H_λ)², computed from the SVD of the
+stacked (R; w D) after one QR of A.
+
+Defaults: N = 9, λ = 0.002 (the paper's Fig. 4 values), r = 1 (not given there).
 """
 
 from __future__ import annotations
@@ -27,8 +41,8 @@ from .harmonics import design_matrix, indices
 
 DEFAULT_DEGREE, DEFAULT_LAMBDA, DEFAULT_R = 9, 0.002, 1.0
 RANK_TOL = 1e-9  # σ_min/σ_max of A below which a coefficient is "not determined by the data"
-COVERAGE_BANDS, COVERAGE_SECTORS = 12, 24
-CHUNK = 20_000  # rows of the design matrix built at a time (20 000 × 100 doubles = 16 MB)  # equal-area cells: bands in sin v × sectors in u
+COVERAGE_BANDS, COVERAGE_SECTORS = 12, 24  # equal-area cells: bands in sin v × sectors in u
+CHUNK = 20_000  # rows of the design matrix built at a time (20 000 × 100 doubles = 16 MB)
 
 
 class FitError(ValueError):
@@ -72,7 +86,14 @@ def _columns(degree: int, index) -> list[int]:
 
 
 def penalty_root(index, r: float) -> np.ndarray:
+    """The diagonal of D = diag([l(l+1)]^{r/2}) for ``index``."""
     return np.array([(l * (l + 1.0)) ** (r / 2) for l, _ in index])
+
+
+def penalty_weight(k: int, lam: float) -> float:
+    """w = √(kλ/4π): k·J = ‖y − A f‖² + w²‖D f‖² for the objective J of this module (both
+    terms means over the sphere; see the module docstring)."""
+    return float(np.sqrt(k * lam / (4.0 * np.pi)))
 
 
 def coverage(u, v) -> dict:
@@ -134,8 +155,8 @@ def _reduce(u, v, rho, degree, columns, chunk=CHUNK):
 
 
 def _solve(R, z, Dh, k, lam):
-    """The minimiser of ‖z − R f‖² + kλ‖D f‖² (= of the stacked problem on A, y)."""
-    S = np.vstack([R, np.sqrt(k * lam) * np.diag(Dh)]) if lam > 0 else R
+    """The minimiser of ‖z − R f‖² + w²‖D f‖², w = √(kλ/4π) (= of the stacked problem on A, y)."""
+    S = np.vstack([R, penalty_weight(k, lam) * np.diag(Dh)]) if lam > 0 else R
     rhs = np.concatenate([z, np.zeros(len(Dh))]) if lam > 0 else z
     f, *_ = np.linalg.lstsq(S, rhs, rcond=None)
     return f, S
@@ -145,7 +166,7 @@ def _gcv(Q_y, R, yy, Dh, k):
     """GCV(λ) from one thin QR of A (A = QR): everything stays (M × M)."""
     def score(log_lam):
         lam = 10.0 ** log_lam
-        S = np.vstack([R, np.sqrt(k * lam) * np.diag(Dh)])
+        S = np.vstack([R, penalty_weight(k, lam) * np.diag(Dh)])
         U, sv, Vt = np.linalg.svd(S, full_matrices=False)
         f = Vt.T @ ((U[:len(R)].T @ Q_y) / sv)
         trace = float((U[:len(R)] ** 2).sum())
@@ -181,7 +202,7 @@ def fit(u, v, rho, degree: int = DEFAULT_DEGREE, lam=DEFAULT_LAMBDA, r: float = 
     lam = float(lam)
     f, S = _solve(R, z, Dh, k, lam)
     rss = float(np.sum((z - R @ f) ** 2)) + rest  # ‖y − A f‖² = ‖z − R f‖² + ‖(I − QQᵀ) y‖²
-    # covariance of the regularised estimate: H⁻¹ AᵀA H⁻¹ σ², H = SᵀS = AᵀA + kλD², via S's SVD
+    # covariance of the regularised estimate: H⁻¹ AᵀA H⁻¹ σ², H = SᵀS = AᵀA + w²D², via S's SVD
     _, sv, Vt = np.linalg.svd(S, full_matrices=False)
     Hinv_half = Vt.T / sv  # H⁻¹ = Hinv_half Hinv_halfᵀ
     RV = R @ Hinv_half  # AᵀA = RᵀR
