@@ -1093,8 +1093,8 @@ def build_parser() -> argparse.ArgumentParser:
     rc = sub.add_parser("reconstruct", parents=[shared["quiet"]], help="fit a radial_harmonics spec to exploration data",
                         formatter_class=argparse.RawDescriptionHelpFormatter,
                         description="Dead-reckon the object's pose from DATA, map the contact points into its body "
-                                    "frame and fit (1/k) sum (rho_i - sum f_ls Y_ls)^2 + lambda sum [l(l+1)]^r f_ls^2 "
-                                    "(stacked least squares); write a radial_harmonics spec with the fit's residual, "
+                                    "frame and fit (1/k) sum (rho_i - sum f_ls Y_ls)^2 + (lambda/4pi) sum [l(l+1)]^r f_ls^2 "
+                                    "(orthonormal Y_ls: both terms means over the sphere; stacked least squares); write a radial_harmonics spec with the fit's residual, "
                                     "coefficient uncertainties and coverage in its description.",
                         epilog="examples:\n"
                                "  nhgen reconstruct data.npz --degree 9 --lambda gcv --out object.yaml --plot fit.png\n"

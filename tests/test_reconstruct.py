@@ -99,7 +99,7 @@ def test_penalty_shrinks_degree_l_by_one_over_one_plus_lambda_l_l_plus_1_to_the_
     """The objective (1/k) Σ res² + (λ/4π) Σ [l(l+1)]^r f² (both terms means over the sphere):
     where the data's mean is the sphere's mean, AᵀA/k = I/4π and the minimiser is
     f_ls = f_ls_true / (1 + λ [l(l+1)]^r) — whatever the basis normalisation, λ = 0.002 costs
-    0.4 % at l = 1. (The former scaling without 1/4π shrank by 1/(1 + 4πλ[l(l+1)]^r): 4.8 %.)"""
+    0.4 % at l = 1."""
     u, v = _equal_weight_design()
     truth = {(0, 0): 1.0, (1, 0): 0.4, (2, 0): 0.1, (1, 1): 0.05, (1, -1): -0.03, (2, -2): 0.03, (2, 1): -0.02}
     F = fit(u, v, radius(truth, u, v), degree=2, lam=lam, r=r)

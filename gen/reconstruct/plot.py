@@ -90,7 +90,7 @@ def plot_grid(path, fits, u, v, rho, true_coefficients=None, slab=0.05):
             if j == 0:
                 ax.set_ylabel("ρ at u = 0")
     axes[0, 0].legend(fontsize=7, loc="lower center")
-    fig.suptitle("fits over (N, λ): small λ follows the noise, small N under-fits, large λ over-rounds")
+    fig.suptitle("fits over (N, λ): small λ follows the noise, large λ over-rounds, N below the object's degree under-fits")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
