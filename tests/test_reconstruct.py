@@ -65,6 +65,24 @@ def test_noise_free_known_surface_recovered_to_1e_10():
     assert max(abs(f - truth.get(ls, 0.0)) for ls, f in F.as_dict().items()) < 1e-10
 
 
+def test_blockwise_qr_matches_one_householder_qr_of_the_whole():
+    """The fit's triangle, folded block by block (chunks and blocks that do not divide k),
+    equals numpy's QR of the whole [A | y] up to the signs of its rows, and the residual left
+    outside it is numpy's least-squares residual."""
+    from gen.reconstruct.fit import _reduce
+
+    u, v = _sphere_points(7001, seed=4)
+    rho = radius(TRUE, u, v) + np.random.default_rng(5).normal(0, 0.003, u.size)
+    A = design_matrix(u, v, 6)
+    R, z, rest = _reduce(u, v, rho, 6, list(range(A.shape[1])), chunk=3000, block=700)
+    T = np.linalg.qr(np.column_stack([A, rho]), mode="r")
+    ours = np.column_stack([R, z])
+    sign = lambda M: M * np.sign(np.diag(M[:, :len(M)]))[:, None]
+    assert np.max(np.abs(sign(ours) - sign(T[:-1]))) < 1e-12 * np.max(np.abs(T))
+    _, residual, *_ = np.linalg.lstsq(A, rho, rcond=None)
+    assert abs(rest - residual[0]) < 1e-10 * residual[0]
+
+
 def test_bad_data_errors_name_the_problem():
     u, v = _sphere_points(50)
     with pytest.raises(FitError, match="too few points"):

@@ -20,7 +20,7 @@ and on uniformly covered data a degree-l coefficient is shrunk by the factor
 
 Solve: k·J = ‖y − A f‖² + w² ‖D f‖² with w = √(kλ/4π) (:func:`penalty_weight`) and
 D = diag([l(l+1)]^{r/2}), i.e. the stacked least-squares problem [A; w D] f ≈ [y; 0]. It is
-reduced by a QR of [A | y] (Householder, built in row chunks) to [R; w D] f ≈ [Qᵀy; 0],
+reduced by a QR of [A | y] (Householder, folded in row blocks) to [R; w D] f ≈ [Qᵀy; 0],
 M × M, and solved with ``np.linalg.lstsq`` (SVD) — never the normal equations
 (AᵀA + w² D²)⁻¹Aᵀy, whose condition number is the square. Y_ls is nhgen's basis
 (:mod:`gen.reconstruct.harmonics`). ``lam="gcv"`` chooses λ (in this scale) by generalised
@@ -35,6 +35,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg.lapack import dtpqrt
 from scipy.optimize import minimize_scalar
 
 from .harmonics import design_matrix, indices
@@ -43,6 +44,7 @@ DEFAULT_DEGREE, DEFAULT_LAMBDA, DEFAULT_R = 9, 0.002, 1.0
 RANK_TOL = 1e-9  # σ_min/σ_max of A below which a coefficient is "not determined by the data"
 COVERAGE_BANDS, COVERAGE_SECTORS = 12, 24  # equal-area cells: bands in sin v × sectors in u
 CHUNK = 20_000  # rows of the design matrix built at a time (20 000 × 100 doubles = 16 MB)
+QR_BLOCK, QR_PANEL = 2_000, 32  # rows folded into the triangle per dtpqrt call; its reflector block size
 
 
 class FitError(ValueError):
@@ -139,18 +141,28 @@ def _undetermined(R, index) -> list:
     return [f"f_{l}_{s}" for (l, s), w in zip(index, weight) if w > 0.3]
 
 
-def _reduce(u, v, rho, degree, columns, chunk=CHUNK):
+def _reduce(u, v, rho, degree, columns, chunk=CHUNK, block=QR_BLOCK):
     """``(R, z, rest)`` with A = QR (R upper triangular M × M), z = Qᵀy and rest = ‖y‖² − ‖z‖²,
-    from the QR of [A | y] built ``chunk`` rows at a time (each step the QR of the previous
-    triangle stacked on the next rows: memory O(chunk·M), never the k × M design matrix;
-    Householder throughout, so as stable as one QR of the whole)."""
+    from the QR of [A | y] built ``chunk`` rows at a time: each ``block`` rows B are folded into
+    the running (M+1) × (M+1) triangle T by the Householder QR of [T; B] that exploits T's
+    triangle (LAPACK ``dtpqrt``, blocked reflectors). Memory O(chunk·M), never the k × M design
+    matrix; Householder throughout, so as stable as one QR of the whole (only signs of R's rows
+    may differ, and R, z carry the same ones)."""
     M = len(columns)
-    T = np.zeros((0, M + 1))
+    T = np.zeros((M + 1, M + 1), order="F")
+    nb = min(QR_PANEL, M + 1)
     for start in range(0, u.size, chunk):
         rows = slice(start, start + chunk)
-        block = np.column_stack([design_matrix(u[rows], v[rows], degree)[:, columns], rho[rows]])
-        T = np.linalg.qr(np.vstack([T, block]), mode="r")
-    T = np.vstack([T, np.zeros((M + 1 - len(T), M + 1))]) if len(T) < M + 1 else T
+        X = np.empty((len(rho[rows]), M + 1), order="F")  # dtpqrt works on column-major blocks
+        A = design_matrix(u[rows], v[rows], degree)
+        X[:, :M] = A if M == A.shape[1] else A[:, columns]  # all columns, in order, or the zonal ones
+        X[:, M] = rho[rows]
+        for first in range(0, len(X), block):
+            B = np.asfortranarray(X[first:first + block])
+            T, _, _, info = dtpqrt(0, nb, T, B, overwrite_a=1, overwrite_b=1)
+            if info != 0:  # only an illegal argument can make it fail
+                raise RuntimeError(f"LAPACK dtpqrt failed (info {info})")
+    T = np.triu(T)
     return T[:M, :M], T[:M, M], float(T[M, M] ** 2)
 
 

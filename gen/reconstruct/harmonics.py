@@ -74,18 +74,26 @@ def design_matrix(u, v, degree: int, normalization: str = "orthonormal") -> np.n
     if np.any(cv < 0):  # continued chart: cos v < 0 flips the sign of the odd powers of cos v
         sign = np.where(cv < 0, -1.0, 1.0)
         legendre = {(l, m): val * sign ** m for (l, m), val in legendre.items()}
-    cos_m = [np.cos(m * u) for m in range(degree + 1)]
-    sin_m = [np.sin(m * u) for m in range(degree + 1)]
-    columns = []
-    for l, s in indices(degree):
+    # cos(m u), sin(m u) as e^{imu} = (e^{iu})^m by repeated products: one cos and sin of u
+    # instead of 2N; the rounding grows like m·eps (≤ 40 eps at MAX_DEGREE)
+    power = [np.ones(u.shape, complex), np.cos(u) + 1j * np.sin(u)]
+    while len(power) <= degree:
+        power.append(power[-1] * power[1])
+    cos_m, sin_m = [z.real for z in power], [z.imag for z in power]
+    # filled as rows of Xᵀ (contiguous writes), returned as X: a column-major (k, M) view
+    out = np.empty(((degree + 1) ** 2, u.size))
+    for j, (l, s) in enumerate(indices(degree)):
         m = abs(s)
         p = legendre[l, m]
         if normalization == "unnormalized":
             p = p / _norm(l, m)
         elif m > 0:
             p = p * math.sqrt(2.0)
-        columns.append(p if s == 0 else (p * cos_m[m] if s > 0 else p * sin_m[m]))
-    return np.column_stack(columns) if columns else np.empty((u.size, 0))
+        if s == 0:
+            out[j] = p
+        else:
+            np.multiply(p, cos_m[m] if s > 0 else sin_m[m], out=out[j])
+    return out.T
 
 
 def radius(coefficients, u, v, scale: float = 1.0, normalization: str = "orthonormal") -> np.ndarray:
