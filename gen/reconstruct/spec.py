@@ -33,7 +33,8 @@ def spec_text(name: str, fit, source: str, drift=None) -> str:
     if not NAME.fullmatch(name):
         raise ValueError(f"expected a spec name (a letter, then letters, digits or _, at most 64); got {name!r}")
     desc = (f"Reconstructed by nhgen reconstruct from {source}: regularised spherical-harmonic fit "
-            f"(orthonormal, no Condon-Shortley phase{', zonal: s = 0 only' if fit.zonal else ''}). "
+            f"(orthonormal, no Condon-Shortley phase{', zonal: s = 0 only' if fit.zonal else ''}; "
+            "objective (1/k) sum res^2 + (lambda/4pi) sum [l(l+1)]^r f_ls^2). "
             + " ".join(line + "." for line in summary(fit, drift)))
     if len(desc) > MAX_DESCRIPTION_CHARS:
         desc = desc[:MAX_DESCRIPTION_CHARS - 20] + " … (truncated)"
