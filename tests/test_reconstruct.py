@@ -153,7 +153,7 @@ def test_gcv_chooses_the_lambda_that_minimises_the_expected_error():
 
 def _sphere_rms(fn):
     """RMS of fn(u, v) over the sphere by a product rule exact for band-limited functions of
-    degree ≤ 9 squared (degree 18): 10 Gauss–Legendre nodes in t = sin v, 19+ equispaced u."""
+    degree ≤ 9 squared (degree 18): 10 Gauss–Legendre nodes in t = sin v, 24 equispaced u (> 18)."""
     t, w = np.polynomial.legendre.leggauss(10)
     u = 2 * np.pi * np.arange(24) / 24
     U, T = np.meshgrid(u, t)
