@@ -555,11 +555,21 @@ def cmd_throw(args) -> int:
     trials = noise["trials"] if args.trials is None else args.trials
     seed_ = noise["seed"] if args.seed is None else args.seed
     sigma = noise["timing"] if args.timing_noise is None else args.timing_noise
+    from gen.sweep import ProgressLine, SweepError
+
+    line = None if args.quiet or not trials else ProgressLine(trials, unit="trials", found="hits")
     try:
-        data, lines, runs = throwing.report(k, None, trials, seed_, sigma, spec.name, _progress(args.quiet))
+        data, lines, runs = throwing.report(k, None, trials, seed_, sigma, spec.name, _progress(args.quiet),
+                                            sweep=_sweep_for(args), on_chunk=line)
+    except SweepError as err:  # no scheduler, or a chunk failed on a worker
+        print(f"nhgen: {spec.name}: {err}", file=sys.stderr)
+        return EXIT_FAILED
     except (RuntimeError, ValueError, FloatingPointError) as err:  # e.g. a joint motion that is not finite
         print(f"nhgen: {spec.name}: the simulation failed: {err}", file=sys.stderr)
         return EXIT_FAILED
+    finally:
+        if line is not None:
+            line.close()
     out = _write_json(args.out, data)
     for line in lines:
         print(line)
@@ -1025,12 +1035,17 @@ def build_parser() -> argparse.ArgumentParser:
                                     "plane. Prints the release time, velocity and where the ball crosses the "
                                     "net's plane, the end effector's largest speed and acceleration against the "
                                     "limits, and, over --trials throws with seeded timing noise on the opening, "
-                                    "the hit rate (and that of a rigid release without rolling). The kernels are "
+                                    "the hit rate (and that of a rigid release without rolling). The trials run in "
+                                    "chunks on a local dask cluster (--workers), an existing one (--scheduler, "
+                                    "$NHGEN_SCHEDULER) or in this process (--serial, or a single chunk); the "
+                                    "results are the same in every case. The kernels are "
                                     "(re)generated first when missing or stale. Exit 1 when the nominal ball is "
                                     "not thrown.",
                         epilog="examples:\n"
                                "  nhgen throw examples/throw_ball.yaml --plot throw.png\n"
-                               "  nhgen throw examples/throw_ball.yaml --trials 5000 --seed 1 --timing-noise 0.01")
+                               "  nhgen throw examples/throw_ball.yaml --trials 5000 --seed 1 --timing-noise 0.01\n"
+                               "  nhgen throw examples/throw_ball.yaml --trials 100000 --workers 2\n"
+                               "  nhgen throw examples/throw_ball.yaml --trials 100000 --scheduler tcp://host:8786")
     th.add_argument("spec", metavar="SPEC")
     th.add_argument("--out", default="throw.json", metavar="FILE", type=output_file,
                     help="result file (default throw.json; keys in README, Throwing)")
@@ -1041,6 +1056,16 @@ def build_parser() -> argparse.ArgumentParser:
     th.add_argument("--seed", type=seed, default=None, help="the noise's seed, >= 0 (default: the spec's noise.seed)")
     th.add_argument("--timing-noise", type=timing_noise, default=None, metavar="SIGMA",
                     help="standard deviation of the opening time [s], >= 0 (default: the spec's noise.timing)")
+    th_where = th.add_mutually_exclusive_group()
+    th_where.add_argument("--workers", type=positive_int, default=None, metavar="N",
+                          help="run the trials on a local cluster of N worker processes, one thread each "
+                               "(default: the machine's cores; a single chunk runs in this process)")
+    th_where.add_argument("--scheduler", type=scheduler_address, default=None, metavar="ADDRESS",
+                          help="use the dask.distributed scheduler at ADDRESS (tcp://host:8786) instead "
+                               "(default: $NHGEN_SCHEDULER when set and --workers is not given)")
+    th_where.add_argument("--serial", action="store_true", help="no dask: run every chunk in this process")
+    th.add_argument("--chunk-size", type=chunk_size, default=10_000, metavar="N",
+                    help="trials per task, a multiple of 250 (default 10000); the result does not depend on it")
     th.set_defaults(func=cmd_throw)
 
     ga = sub.add_parser("gait", parents=[shared["quiet"], shared["kernels"]], help="plan a finger gait turning a grasped object (grasp: specs)",

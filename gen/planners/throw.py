@@ -17,13 +17,22 @@ time ``τ = t − t_open,i`` from the same start, so the batch is one smooth sys
 a sign change on the integrator's steps (each cut in :data:`SUBSTEPS`), refined on the
 interpolant, all trials at once, by regula falsi (Illinois) with interleaved bisection until the
 bracket is :data:`EVENT_XTOL` seconds wide.
+
+The seeded timing-noise trials (:func:`timing_trials`) run on the sweep layer
+(:mod:`gen.sweep`): in chunks of whole seed blocks (:class:`TrialChunk`, :func:`trial_chunk`),
+in this process, on a LocalCluster or on a dask.distributed scheduler, with the same trial
+outcomes bit for bit in every case (tests/test_throw_sweep.py, tests/test_sweep_cluster.py).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
+
+from gen.sweep import (Chunk, KernelRef, SweepOptions, block_slices, draw_normal, kernel_ref, make_chunks,
+                       open_sweep)
 
 SUBSTEPS = 8           # sign checks per integrator step on the dense output
 EVENT_XTOL = 1e-13     # the refined bracket's width on an event time [s]
@@ -366,16 +375,122 @@ def limits(k, p=None, samples: int = 4001) -> dict:
             "within": bool(speed.max() <= lim["speed"] and accel.max() <= lim["acceleration"])}
 
 
-def timing_trials(k, trials: int, seed: int, sigma: float, p=None, rigid_open: float | None = None):
-    """``(noise (trials,), rolling Throws, rigid Throws or None)``: each throw's opening time is
-    its nominal time plus the same seeded Gaussian noise ``noise`` of standard deviation
-    ``sigma`` [s] (numpy's ``default_rng(seed)``), clipped to the motion: the spec's opening time
-    for the rolling throws, ``rigid_open`` (see :func:`rigid_nominal`) for the rigid baseline."""
-    c = k.THROW
-    noise = sigma * np.random.default_rng(seed).standard_normal(trials)
-    last = c["duration"] * (1 - 1e-9)
-    rolling = throws(k, np.clip(c["open"] + noise, 0.0, last), p)
-    rigid = None if rigid_open is None else rigid_throws(k, np.clip(rigid_open + noise, 0.0, last), p)
+# -- the timing-noise trials, on the sweep layer ----------------------------------------------
+
+@dataclass(frozen=True)
+class Trials:
+    """Per trial (n,), in trial order: ``t_open``, ``t_release`` (nan: not released),
+    ``cause`` (indices into :data:`CAUSES`), ``height`` where the ball crosses the net's plane
+    (nan: it does not), ``miss`` (inf: it does not), ``hit``. What a sweep's chunk sends back of
+    its :class:`Throws` (no dense outputs)."""
+
+    t_open: np.ndarray
+    t_release: np.ndarray
+    cause: np.ndarray
+    height: np.ndarray
+    miss: np.ndarray
+    hit: np.ndarray
+
+    @classmethod
+    def of(cls, throws_: Throws) -> "Trials":
+        r = throws_.rolled
+        return cls(r.t_open, r.t_release, np.array([CAUSES.index(c) for c in r.cause], np.int8),
+                   throws_.flight.position[:, 1], throws_.miss, throws_.hit)
+
+    @classmethod
+    def joined(cls, parts) -> "Trials":
+        return cls(*(np.concatenate([getattr(part, name) for part in parts]) for name in
+                     ("t_open", "t_release", "cause", "height", "miss", "hit")))
+
+    @property
+    def hit_rate(self) -> float:
+        return float(self.hit.mean()) if len(self.hit) else 0.0
+
+    def causes(self) -> dict:
+        """Trials per cause, in the order of :data:`CAUSES`."""
+        counts = np.bincount(self.cause, minlength=len(CAUSES))
+        return {name: int(counts[i]) for i, name in enumerate(CAUSES)}
+
+
+@dataclass(frozen=True)
+class TrialChunk:
+    """One task of the timing-noise trials: the throws of ``chunk``'s trials.
+
+    ``kernels``: the loaded module (in this process) or a :class:`gen.sweep.KernelRef` (on a
+    worker); ``p`` (n_p,) or None; ``sigma`` the noise's standard deviation [s]; ``t_open``
+    the nominal opening time of the rolling throws, ``rigid_open`` that of the rigid baseline
+    (None: none). Seeds and a few numbers, never trials."""
+
+    kernels: object
+    chunk: Chunk
+    p: np.ndarray | None
+    sigma: float
+    t_open: float
+    rigid_open: float | None
+
+
+@dataclass(frozen=True)
+class TrialOutcome:
+    """What a chunk sends back: its first trial ``start``, ``count``, the ``noise`` (count,)
+    and the :class:`Trials` of the rolling throws and of the rigid baseline (or None)."""
+
+    start: int
+    count: int
+    noise: np.ndarray
+    rolling: Trials
+    rigid: Trials | None
+
+
+def trial_chunk(task: TrialChunk) -> TrialOutcome:
+    """The throws of one chunk of trials: trial i opens at ``t_open + sigma·z_i`` (and the rigid
+    baseline at ``rigid_open + sigma·z_i``), clipped to the motion, with ``z`` the chunk's
+    :func:`gen.sweep.draw_normal`. Each seed block's throws are integrated as one batch
+    (:func:`gen.sweep.block_slices`; a block is smaller than :data:`CHUNK`), so a trial's
+    outcome depends on its block alone, not on the chunk size or on where the chunk runs."""
+    k = task.kernels.load() if isinstance(task.kernels, KernelRef) else task.kernels
+    noise = task.sigma * draw_normal(task.chunk)
+    last = k.THROW["duration"] * (1 - 1e-9)
+    rolling, rigid = [], []
+    for rows in block_slices(task.chunk):
+        rolling.append(Trials.of(throws(k, np.clip(task.t_open + noise[rows], 0.0, last), task.p)))
+        if task.rigid_open is not None:
+            rigid.append(Trials.of(rigid_throws(k, np.clip(task.rigid_open + noise[rows], 0.0, last), task.p)))
+    return TrialOutcome(task.chunk.start, task.chunk.count, noise, Trials.joined(rolling),
+                        Trials.joined(rigid) if task.rigid_open is not None else None)
+
+
+def timing_trials(k, trials: int, seed: int, sigma: float, p=None, rigid_open: float | None = None, *,
+                  sweep: SweepOptions | None = None, on_chunk: Callable | None = None,
+                  say: Callable | None = None):
+    """``(noise (trials,), rolling Trials, rigid Trials or None)``: each throw's opening time is
+    its nominal time plus seeded Gaussian noise of standard deviation ``sigma`` [s], clipped to
+    the motion — the spec's opening time for the rolling throws, ``rigid_open`` (see
+    :func:`rigid_nominal`) for the rigid baseline, with the same noise. Trial i's noise is
+    ``sigma·z_i`` with ``z`` the sweep stream's standard normals (:mod:`gen.sweep.stream`:
+    block i // 250 from ``SeedSequence(seed).spawn`` child b), so the trials are the same
+    whatever ``sweep`` (None: in this process; else :class:`gen.sweep.SweepOptions`: serial, a
+    LocalCluster, a scheduler, and the chunk size) says. ``on_chunk(done, hits)`` hears the
+    trials done and the rolling hits so far as chunks arrive; ``say`` where the sweep runs."""
+    if int(trials) != trials or trials < 1:
+        raise ValueError(f"the number of trials must be a whole number >= 1; got {trials}")
+    sweep = sweep or SweepOptions(serial=True)
+    chunks = make_chunks(seed, trials, sweep.chunk_size)
+    p_arr = None if p is None else np.asarray(p, float)
+    done = [0, 0]
+
+    def arrived(_i, outcome):
+        done[0] += outcome.count
+        done[1] += int(outcome.rolling.hit.sum())
+        if on_chunk:
+            on_chunk(done[0], done[1])
+
+    with open_sweep(sweep, len(chunks), say) as runner:
+        ref = k if runner.in_process else kernel_ref(k)
+        tasks = [TrialChunk(ref, c, p_arr, float(sigma), float(k.THROW["open"]), rigid_open) for c in chunks]
+        outcomes = runner.map(trial_chunk, tasks, on_result=arrived)
+    noise = np.concatenate([o.noise for o in outcomes])
+    rolling = Trials.joined([o.rolling for o in outcomes])
+    rigid = None if rigid_open is None else Trials.joined([o.rigid for o in outcomes])
     return noise, rolling, rigid
 
 
@@ -406,28 +521,30 @@ def _release_json(throws_: Throws, i: int) -> dict:
     return out
 
 
-def _trials_json(noise, rolling: Throws, rigid: Throws | None, seed, sigma, rigid_open) -> dict:
-    causes = {c: int(sum(1 for x in rolling.rolled.cause if x == c)) for c in CAUSES}
-    released = np.isfinite(rolling.rolled.t_release)
+def _trials_json(noise, rolling: Trials, rigid: Trials | None, seed, sigma, rigid_open) -> dict:
+    released = np.isfinite(rolling.t_release)
     out = {"n": int(len(noise)), "seed": int(seed), "timing_noise": float(sigma),
-           "hits": int(rolling.hit.sum()), "hit_rate": float(rolling.hit.mean()),
-           "causes": causes,
-           "release_time_std": float(np.std(rolling.rolled.t_release[released])) if released.any() else None,
+           "hits": int(rolling.hit.sum()), "hit_rate": rolling.hit_rate,
+           "causes": rolling.causes(),
+           "release_time_std": float(np.std(rolling.t_release[released])) if released.any() else None,
            "miss_median": float(np.median(rolling.miss)),
            "paper_hit_rate": PAPER_HIT_RATE}
     if rigid is not None:
-        out["rigid"] = {"t_open": rigid_open, "hits": int(rigid.hit.sum()), "hit_rate": float(rigid.hit.mean()),
+        out["rigid"] = {"t_open": rigid_open, "hits": int(rigid.hit.sum()), "hit_rate": rigid.hit_rate,
                         "miss_median": float(np.median(rigid.miss))}
     else:
         out["rigid"] = None
     return out
 
 
-def report(k, p=None, trials: int = 0, seed: int = 0, sigma: float = 0.0, spec: str | None = None, progress=None):
+def report(k, p=None, trials: int = 0, seed: int = 0, sigma: float = 0.0, spec: str | None = None, progress=None,
+           *, sweep: SweepOptions | None = None, on_chunk: Callable | None = None):
     """``(data, lines, runs)``: the ``throw.json`` dictionary (schema :data:`SCHEMA`), the lines
-    ``nhgen throw`` prints, and the simulated Throws (``nominal``, ``rolling``, ``rigid``) for
-    the plot. The nominal throw opens at the spec's time; with ``trials`` > 0, that many more
-    with seeded timing noise ``sigma`` (and the rigid baseline with the same noise)."""
+    ``nhgen throw`` prints, and the simulated runs for the plot (``nominal`` Throws,
+    ``rolling`` and ``rigid`` :class:`Trials`). The nominal throw opens at the spec's time;
+    with ``trials`` > 0, that many more with seeded timing noise ``sigma`` (and the rigid
+    baseline with the same noise), run by :func:`timing_trials` on ``sweep`` (None: in this
+    process) with ``on_chunk`` hearing the progress. ``data`` does not depend on ``sweep``."""
     import time
 
     say = progress or (lambda message: None)
@@ -467,7 +584,8 @@ def report(k, p=None, trials: int = 0, seed: int = 0, sigma: float = 0.0, spec: 
         say(f"simulating {trials} throws with timing noise σ = {1e3 * sigma:g} ms (seed {seed})")
         started = time.perf_counter()
         rigid_open = rigid_nominal(k, float(r.t_release[0]) if np.isfinite(r.t_release[0]) else c["open"], p)
-        noise, rolling, rigid = timing_trials(k, trials, seed, sigma, p, rigid_open)
+        noise, rolling, rigid = timing_trials(k, trials, seed, sigma, p, rigid_open, sweep=sweep,
+                                              on_chunk=on_chunk, say=say)
         trials_s = time.perf_counter() - started
         runs.update(rolling=rolling, rigid=rigid)
         data["trials"] = _trials_json(noise, rolling, rigid, seed, sigma, rigid_open)
@@ -551,10 +669,9 @@ def plot_throw(k, runs, path, title: str, p=None) -> None:
         for name, run, color in (("rolling", runs["rolling"], "C0"), ("rigid", runs["rigid"], "C1")):
             if run is None:
                 continue
-            heights = run.flight.position[:, 1]
-            heights = heights[np.isfinite(heights)]
+            heights = run.height[np.isfinite(run.height)]
             ax.hist(heights - target["height"], bins=60, range=(-0.6, 0.6), alpha=0.6, color=color,
-                    label=f"{name}: {100 * run.hit.mean():.1f} % in the net")
+                    label=f"{name}: {100 * run.hit_rate:.1f} % in the net")
         ax.axvspan(-target["radius"], target["radius"], color="C3", alpha=0.15, label="net")
         ax.set_xlabel("height at the net's plane − net centre [m]")
         ax.set_ylabel("throws")

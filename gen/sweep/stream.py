@@ -9,6 +9,11 @@ same samples whatever the chunk size, the number of workers or the order chunks 
 
     chunks = make_chunks(seed=0, n=25_000, chunk_size=10_000)   # 3 chunks: 10 000, 10 000, 5 000
     x = draw_uniform(chunks[1], lower, upper)                   # (10 000, k): samples 10 000 … 19 999
+    z = draw_normal(chunks[1])                                  # (10 000,): standard normals, same blocks
+
+A sweep whose per-sample work is batched (the throw trials integrate a block's throws as one
+ODE system) batches by :func:`block_slices`, so that a sample's result depends on its block
+only, never on the chunk it travelled in.
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["BLOCK", "Chunk", "make_chunks", "draw_uniform", "check_chunk_size"]
+__all__ = ["BLOCK", "Chunk", "make_chunks", "block_slices", "draw_uniform", "draw_normal", "check_chunk_size"]
 
 BLOCK = 250  # samples per seed block: part of the stream's definition; chunk sizes are multiples of it
 
@@ -57,12 +62,28 @@ def make_chunks(seed: int, n: int, chunk_size: int) -> list[Chunk]:
     return chunks
 
 
+def block_slices(chunk: Chunk) -> list[slice]:
+    """The chunk's blocks as slices of its own rows: ``[0:250], [250:500], …`` (the last one
+    ends at ``count``), one per entry of ``chunk.seeds``."""
+    return [slice(j * BLOCK, min((j + 1) * BLOCK, chunk.count)) for j in range(len(chunk.seeds))]
+
+
+def _block_rngs(chunk: Chunk):
+    """(rows, the block's Generator) per block of the chunk."""
+    return [(rows, np.random.default_rng(seq)) for rows, seq in zip(block_slices(chunk), chunk.seeds)]
+
+
 def draw_uniform(chunk: Chunk, lower, upper) -> np.ndarray:
-    """The chunk's samples (count, k), uniform in the box ``[lower, upper]`` (vectors of k)."""
+    """The chunk's samples (count, k), uniform in the box ``[lower, upper]`` (vectors of k):
+    block b's rows are ``default_rng(seeds[b]).random((m, k))``, scaled to the box."""
     lower, upper = np.asarray(lower, float), np.asarray(upper, float)
-    rows = []
-    for j, seq in enumerate(chunk.seeds):
-        m = min(BLOCK, chunk.count - j * BLOCK)
-        rows.append(np.random.default_rng(seq).random((m, lower.size)))
+    rows = [rng.random((r.stop - r.start, lower.size)) for r, rng in _block_rngs(chunk)]
     unit = np.concatenate(rows) if rows else np.zeros((0, lower.size))
     return lower + (upper - lower) * unit
+
+
+def draw_normal(chunk: Chunk) -> np.ndarray:
+    """The chunk's standard normal draws (count,): block b's are
+    ``default_rng(seeds[b]).standard_normal(m)``."""
+    parts = [rng.standard_normal(r.stop - r.start) for r, rng in _block_rngs(chunk)]
+    return np.concatenate(parts) if parts else np.zeros(0)
