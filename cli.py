@@ -469,12 +469,7 @@ def cmd_regrasp(args) -> int:
         print(f"nhgen: {clash}", file=sys.stderr)
         return EXIT_BAD_INPUT
     spec = load_spec(args.spec)
-    from gen.kinds import kind_for_command, kind_of
-
-    if "regrasp" not in kind_of(spec).commands:
-        wanted = kind_for_command("regrasp")
-        print(f"nhgen: {args.spec} is not a {wanted.kind} spec (it has no top-level '{wanted.keys[0]}:' "
-              "section)", file=sys.stderr)
+    if _not_for_kind(spec, "regrasp"):
         return EXIT_BAD_INPUT
     folder, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
     r = spec.regrasp
@@ -541,14 +536,10 @@ def cmd_throw(args) -> int:
     if clash:
         print(f"nhgen: {clash}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    from gen.kinds import kind_for_command, kind_of
     from gen.spec import load_spec
 
     spec = load_spec(args.spec)
-    if "throw" not in kind_of(spec).commands:
-        wanted = kind_for_command("throw")
-        print(f"nhgen: {args.spec} is not a {wanted.kind} spec (it has no top-level '{wanted.keys[0]}:' "
-              "section)", file=sys.stderr)
+    if _not_for_kind(spec, "throw"):
         return EXIT_BAD_INPUT
     folder, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
     noise = k.THROW["noise"]

@@ -205,7 +205,8 @@ def test_regrasp_cli_bad_key_exits_2(tmp_path):
 
 def test_regrasp_cli_rejects_a_non_regrasp_spec(tmp_path):
     result = run_cli("regrasp", ROOT / "examples" / "chained_form.yaml", "-o", tmp_path / "gen")
-    assert result.returncode == 2 and "not a regrasp spec" in result.stderr
+    assert result.returncode == 2
+    assert "chained_form.yaml is a fields spec: `nhgen regrasp` does not apply; use `nhgen plan " in result.stderr
 
 
 def test_other_commands_refuse_a_regrasp_spec():

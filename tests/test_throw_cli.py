@@ -123,7 +123,8 @@ def test_throw_plot_is_the_same_bytes_under_another_hash_seed(run, tmp_path):
 def test_throw_refuses_other_kinds_and_bad_options(tmp_path):
     other = run_cli("throw", ROOT / "examples" / "planar3r_regrasp.yaml", "--out", tmp_path / "x.json", "-q")
     assert other.returncode == 2
-    assert "is not a throw spec (it has no top-level 'throw:' section)" in other.stderr
+    assert ("planar3r_regrasp.yaml is a regrasp spec: `nhgen throw` does not apply; "
+            "use `nhgen regrasp " in other.stderr)
     bad = run_cli("throw", EXAMPLE, "--timing-noise", "-1", "-q")
     assert bad.returncode == 2 and "--timing-noise: expected a standard deviation >= 0" in bad.stderr
     same = run_cli("throw", EXAMPLE, "--out", EXAMPLE, "-q")
