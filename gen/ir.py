@@ -123,6 +123,26 @@ def _free(expr) -> set:
     return sympy.sympify(expr).free_symbols
 
 
+def prune_definitions(definitions, outputs, free=None) -> tuple:
+    """The ``(symbol, expression)`` pairs of ``definitions`` that ``outputs`` need,
+    transitively, in their original order (a kernel's ``definitions`` for those outputs).
+
+    ``free``: an optional dict (definition symbol → its expression's free symbols), filled as
+    it goes, for callers that prune the same definitions for many outputs."""
+    free = {} if free is None else free
+    needed = set()
+    for e in outputs:
+        needed |= _free(e)
+    keep = []
+    for s, e in reversed(list(definitions)):  # later definitions may use earlier ones, never the reverse
+        if s in needed:
+            keep.append((s, e))
+            if s not in free:
+                free[s] = _free(e)
+            needed |= free[s]
+    return tuple(reversed(keep))
+
+
 @dataclass(frozen=True)
 class Kernel:
     """A function of some arguments returning one matrix.

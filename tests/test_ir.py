@@ -15,7 +15,8 @@ from conftest import GOLDEN_ROOT, subprocess_env
 from gen.backends import BACKENDS, DEFAULT_BACKENDS, Backend
 from gen.emit import render_files, write_tree_atomic
 from gen.ir import (AUXILIARY, INPUT, PARAMETER, STATE, Argument, IRError, Kernel, KernelModule,
-                    ModuleMetadata, NameClash, column, parameter_argument, select_columns)
+                    ModuleMetadata, NameClash, column, parameter_argument, prune_definitions,
+                    select_columns)
 from gen.runtime import LOADERS, load_kernels
 
 x1, x2, u1, a, b, lam, r = sympy.symbols("x1 x2 u1 a b l r", real=True)
@@ -67,6 +68,19 @@ def test_a_definition_may_use_only_arguments_and_earlier_definitions():
     Kernel("k", (X,), column([s2]), (1,), "o", "doc", definitions=((s1, x1), (s2, s1 + 1)))
     with pytest.raises(IRError, match="definition 's1' uses s2"):
         Kernel("k", (X,), column([s1]), (1,), "o", "doc", definitions=((s1, s2), (s2, x1)))
+
+
+def test_prune_definitions_keeps_what_the_outputs_need_transitively_in_order():
+    s1, s2, s3, s4 = sympy.symbols("s1 s2 s3 s4", real=True)
+    defs = ((s1, x1), (s2, x2 ** 2), (s3, s1 + 1), (s4, s3 * x2))  # s2 is needed by nothing
+    assert prune_definitions(defs, [s4 + a]) == ((s1, x1), (s3, s1 + 1), (s4, s3 * x2))
+    assert prune_definitions(defs, [s1, x2]) == ((s1, x1),)
+    assert prune_definitions(defs, [a * x1]) == ()
+    free = {}  # the memo is filled with the free symbols of every kept definition, nothing else
+    assert prune_definitions(defs, column([s3, s2]), free) == ((s1, x1), (s2, x2 ** 2), (s3, s1 + 1))
+    assert free == {s1: {x1}, s2: {x2}, s3: {s1}}
+    # the pruned definitions are valid kernel definitions for those outputs
+    Kernel("k", (X,), column([s4]), (1,), "o", "doc", definitions=prune_definitions(defs, [s4]))
 
 
 def test_checks_domain_without_domain_margins_is_refused():

@@ -50,7 +50,8 @@ from dataclasses import dataclass
 
 import sympy
 
-from ..ir import AUXILIARY, Argument, Kernel, KernelModule, ModuleMetadata, column, parameter_argument
+from ..ir import (AUXILIARY, Argument, Kernel, KernelModule, ModuleMetadata, column, parameter_argument,
+                  prune_definitions)
 from ..symbols import symbol
 from .derivative import Differentiator
 from .geometry import chain_points, object_ends, point_segment_distance2, uncrossed
@@ -134,24 +135,6 @@ def lambda_derivative(entries, definitions, lam, prefix="d_"):
             new.append((ds, de))
             deriv[s] = ds
     return tuple(new), tuple(total(e) for e in entries)
-
-
-def prune(definitions, outputs, free=None):
-    """The definitions that ``outputs`` need, transitively, in their original order.
-    ``free``: an optional dict (definition symbol → its expression's free symbols), filled
-    as it goes, for callers that prune the same definitions for many outputs."""
-    free = {} if free is None else free
-    needed = set()
-    for e in outputs:
-        needed |= sympy.sympify(e).free_symbols
-    keep = []
-    for s, e in reversed(list(definitions)):
-        if s in needed:
-            keep.append((s, e))
-            if s not in free:
-                free[s] = sympy.sympify(e).free_symbols
-            needed |= free[s]
-    return tuple(reversed(keep))
 
 
 def object_scale(motion: RegraspMotion):
@@ -399,7 +382,7 @@ def regrasp_constraints(motion: RegraspMotion) -> ConstraintSet:
     chain, reduced = shared_pieces([(None, e) for _, e in items], "psi_part")
     definitions = tuple(definitions) + chain
     psi = tuple(e for _, e in reduced)
-    dd, dpsi = lambda_derivative(psi, prune(definitions, psi), motion.lam)
+    dd, dpsi = lambda_derivative(psi, prune_definitions(definitions, psi), motion.lam)
     return ConstraintSet(names, psi, dpsi, definitions, dd, motion.lam, tuple(torques))
 
 
@@ -450,7 +433,7 @@ def regrasp_module(name: str, motion: RegraspMotion, spec_hash: str = "0" * 64,
 
     def kernel(kname, args, entries, shape, output_name, doc, extra_defs=()):
         entries = list(entries)
-        used = prune(tuple(defs) + tuple(extra_defs), entries, free)
+        used = prune_definitions(tuple(defs) + tuple(extra_defs), entries, free)
         matrix = column(entries) if len(shape) == 1 else sympy.Matrix(shape[0], shape[1], entries)
         return Kernel(kname, args, matrix, shape, output_name, doc, definitions=used)
 

@@ -15,7 +15,8 @@ import hashlib
 
 import sympy
 
-from ..ir import AUXILIARY, STATE, Argument, Kernel, KernelModule, ModuleMetadata, column, parameter_argument
+from ..ir import (AUXILIARY, STATE, Argument, Kernel, KernelModule, ModuleMetadata, column, parameter_argument,
+                  prune_definitions)
 from ..symbols import symbol
 from .ball import HAND_NAMES, ball_in_hand
 from .hand import hand_motion
@@ -23,19 +24,6 @@ from .rolling import two_finger_rolling
 
 KERNEL_NAMES = ("ball_in_hand", "hand_motion", "hand_pose", "rhs", "contact_forces", "ball_world")
 STATE_NAMES = ("y", "y_dot")
-
-
-def _prune(definitions, outputs):
-    """The definitions ``outputs`` need, transitively, in their original order."""
-    needed = set()
-    for e in outputs:
-        needed |= sympy.sympify(e).free_symbols
-    keep = []
-    for s, e in reversed(list(definitions)):
-        if s in needed:
-            keep.append((s, e))
-            needed |= sympy.sympify(e).free_symbols
-    return tuple(reversed(keep))
 
 
 def throw_module(spec, spec_hash: str, progress=None) -> KernelModule:
@@ -80,7 +68,7 @@ def throw_module(spec, spec_hash: str, progress=None) -> KernelModule:
 
     def kernel(name, args, entries, defs, doc):
         entries = list(entries)
-        return Kernel(name, args, column(entries), (len(entries),), name, doc, definitions=_prune(defs, entries))
+        return Kernel(name, args, column(entries), (len(entries),), name, doc, definitions=prune_definitions(defs, entries))
 
     force = list(ball.force)
     kernels = (
