@@ -59,8 +59,10 @@ def installed(tmp_path_factory):
     """``pip install --no-deps [--no-build-isolation] --target <tmp>/site <copy of the checkout>``."""
     tmp = tmp_path_factory.mktemp("install")
     source = tmp / "nhgen-src"
+    # .hypothesis: the example database, which tests running at the same time (pytest -n) may be
+    # writing while it is copied
     shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(
-        ".git", "build", "*.egg-info", "__pycache__", ".pytest_cache", ".venv", ".benchmarks"))
+        ".git", "build", "*.egg-info", "__pycache__", ".pytest_cache", ".venv", ".benchmarks", ".hypothesis"))
     site = tmp / "site"
     command = [sys.executable, "-m", "pip", "install", "--no-deps", "--target", str(site),
                "--disable-pip-version-check", "-q", str(source)]
