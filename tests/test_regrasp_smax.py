@@ -151,17 +151,13 @@ def test_certified_bound_is_never_exceeded_on_a_20000_point_grid(k, box):
     left = np.minimum((lam * PIECES).astype(int), PIECES - 1)
     right = np.minimum(np.ceil(lam * PIECES).astype(int), PIECES - 1)  # an edge belongs to both
     worst = 0.0
-    # blocks of 25 σ × 800 λ: every point of the grid, in pieces whose temporaries (20 000
-    # values) stay in the CPU cache — the same values as one (25, 20000) call, 2–3× sooner
     for start in range(0, 1000, 25):
         block = sigma[start:start + 25]
-        for at in range(0, lam.size, 800):
-            piece = slice(at, at + 800)
-            d = np.abs(k.dpsi_dlam(lam[None, piece, None], block[:, None, :])).max(axis=-1)   # (25, 800)
-            b = np.maximum(bounds[start:start + 25][:, left[piece]], bounds[start:start + 25][:, right[piece]])
-            ok = np.isfinite(d)
-            assert np.all(d[ok] <= b[ok])
-            worst = max(worst, float(np.max(d[ok] / b[ok])))
+        d = np.abs(k.dpsi_dlam(lam[None, :, None], block[:, None, :])).max(axis=-1)   # (25, 20000)
+        b = np.maximum(bounds[start:start + 25][:, left], bounds[start:start + 25][:, right])
+        ok = np.isfinite(d)
+        assert np.all(d[ok] <= b[ok])
+        worst = max(worst, float(np.max(d[ok] / b[ok])))
     assert worst < 1.0
     # the heuristic is not a bound: it is 1.5 × a grid maximum (reported, not asserted tight)
     grid = slope_bound(k, sigma[:50])
