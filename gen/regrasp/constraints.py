@@ -173,6 +173,24 @@ def held_object_pose(motion: RegraspMotion, q, offset=True):
             phi + zth)
 
 
+def limit_constraints(n, lim, phase, torque):
+    """``[(name, expr)]``: ``tau{j}_max/min``, ``q{j}_max/min``, ``qd{j}_max/min`` of one phase
+    (module docstring) for joints 1…n; ``lim`` the motion's ``options["limits"]``. Shared by
+    the planar and the spatial (:mod:`gen.regrasp.spatial`) constraint sets."""
+    out = []
+    for j in range(n):
+        out.append((f"tau{j + 1}_max", torque[j] / lim["tau_max"][j] - 1))
+        out.append((f"tau{j + 1}_min", -torque[j] / lim["tau_max"][j] - 1))
+    for j in range(n):
+        span = lim["q_max"][j] - lim["q_min"][j]
+        out.append((f"q{j + 1}_max", (phase.q[j] - lim["q_max"][j]) / span))
+        out.append((f"q{j + 1}_min", (lim["q_min"][j] - phase.q[j]) / span))
+    for j in range(n):
+        out.append((f"qd{j + 1}_max", phase.qd[j] / lim["qd_max"][j] - 1))
+        out.append((f"qd{j + 1}_min", -phase.qd[j] / lim["qd_max"][j] - 1))
+    return out
+
+
 def _phase_constraints(motion: RegraspMotion, phase, torque, hoist=None):
     lim = motion.options["limits"]
     fk = motion.arm.fk
@@ -180,17 +198,7 @@ def _phase_constraints(motion: RegraspMotion, phase, torque, hoist=None):
     L = motion.bar["length"]
     r_o = motion.bar["radius"]
     scale = object_scale(motion)
-    out = []
-    for j in range(motion.arm.n):
-        out.append((f"tau{j + 1}_max", torque[j] / lim["tau_max"][j] - 1))
-        out.append((f"tau{j + 1}_min", -torque[j] / lim["tau_max"][j] - 1))
-    for j in range(motion.arm.n):
-        span = lim["q_max"][j] - lim["q_min"][j]
-        out.append((f"q{j + 1}_max", (phase.q[j] - lim["q_max"][j]) / span))
-        out.append((f"q{j + 1}_min", (lim["q_min"][j] - phase.q[j]) / span))
-    for j in range(motion.arm.n):
-        out.append((f"qd{j + 1}_max", phase.qd[j] / lim["qd_max"][j] - 1))
-        out.append((f"qd{j + 1}_min", -phase.qd[j] / lim["qd_max"][j] - 1))
+    out = limit_constraints(motion.arm.n, lim, phase, torque)
     if phase.name == "release":
         _, cy, theta = held_object_pose(motion, phase.q, offset=False)
     elif phase.name == "intercept":

@@ -1,4 +1,5 @@
-"""Planar capsule geometry for the arm–object clearance, as sympy expressions (no numerics).
+"""Capsule geometry for the arm–object clearance, as sympy expressions (no numerics): planar
+chains here; :func:`point_segment_distance2` also serves the spatial arm (:mod:`gen.regrasp.spatial`).
 
     from gen.regrasp.geometry import chain_points, point_segment_distance2
     points = chain_points(arm, q, palm)      # [(x, y)] joint 1, …, joint n, palm point
@@ -55,15 +56,17 @@ def clamp01(t):
 
 
 def point_segment_distance2(p, a, b, hoist=None):
-    """Squared distance of point ``p`` to the segment ``[a, b]`` (2-tuples of expressions).
-    ``hoist(expr) → symbol``: makes the projection parameter a definition (so that ``Abs``
-    acts on a real symbol: sympy then differentiates it without assumption queries on a
-    large expression)."""
-    ux, uy = b[0] - a[0], b[1] - a[1]
-    wx, wy = p[0] - a[0], p[1] - a[1]
-    t = (wx * ux + wy * uy) / (ux ** 2 + uy ** 2 + EPS_SEGMENT)
+    """Squared distance of point ``p`` to the segment ``[a, b]`` (2- or 3-tuples of
+    expressions, all of one length). ``hoist(expr) → symbol``: makes the projection parameter
+    a definition (so that ``Abs`` acts on a real symbol: sympy then differentiates it without
+    assumption queries on a large expression)."""
+    if not len(p) == len(a) == len(b):
+        raise ValueError(f"points of different dimensions: {len(p)}, {len(a)}, {len(b)}")
+    u = [bi - ai for ai, bi in zip(a, b)]
+    w = [pi - ai for ai, pi in zip(a, p)]
+    t = sympy.Add(*[wi * ui for wi, ui in zip(w, u)]) / (sympy.Add(*[ui ** 2 for ui in u]) + EPS_SEGMENT)
     t = clamp01(hoist(t) if hoist is not None else t)
-    return (wx - t * ux) ** 2 + (wy - t * uy) ** 2
+    return sympy.Add(*[(wi - t * ui) ** 2 for wi, ui in zip(w, u)])
 
 
 def object_ends(centre, theta, length):
