@@ -261,3 +261,60 @@ def _read_box(reader, value, path, names=SIGMA_NAMES):
             raise reader.error(at, f"a positive time ({name} > 0)", f"[{lo:g}, {hi:g}]")
         out.append((lo, hi))
     return tuple(out)
+
+
+# ---- the spatial arm (regrasp: arm: {preset: puma560}); gen.regrasp.spatial builds the motion
+
+ARM_PRESETS = ("puma560",)
+SPATIAL_JOINTS = 6
+
+
+def spatial_sigma_layout(release_degree: int = 5, intercept_degree: int = 4) -> tuple[str, ...]:
+    """σ's names for a 6-axis arm with a spherical wrist (:func:`gen.regrasp.spatial.spatial_regrasp_motion`
+    builds its symbols from it): ``q1_r, q2_r, q3_r, q6_r`` (q4, q5 at the release point the
+    approach axis), ``q1_g, q2_g, q3_g`` (the wrist at the catch keeps the release orientation),
+    ``w{j}_{k}`` (k = 4 … release_degree), ``v{j}_{k}`` (k = 5 … intercept_degree), ``t_r, t_f, t_s``."""
+    names = ["q1_r", "q2_r", "q3_r", "q6_r", "q1_g", "q2_g", "q3_g"]
+    names += [f"w{j + 1}_{k}" for j in range(SPATIAL_JOINTS) for k in range(4, release_degree + 1)]
+    names += [f"v{j + 1}_{k}" for j in range(SPATIAL_JOINTS) for k in range(5, intercept_degree + 1)]
+    return tuple(names) + ("t_r", "t_f", "t_s")
+
+
+@dataclass(frozen=True)
+class SpatialRegraspTask:
+    """Numbers of a spatial regrasp (run-time parameters ``p`` of the kernels).
+
+    ``q0`` (6): start, at rest, the bar held with its centre ``hold`` [m] ahead of the wrist
+    centre along the approach axis (its long axis along that axis); ``shift`` [m]: the grasp
+    at the catch is moved by this along the bar's axis (centre at ``hold + shift``). Limits
+    per joint: ``tau_max``, ``q_min``/``q_max``, ``qd_max``; ``floor`` [m]: both bar ends and
+    the wrist centre stay above ``z = floor``; ``tol_release``: allowed |sin| of the angle
+    between the approach axis and the release velocity; ``tol_catch``: allowed norm of the
+    relative state at the catch (position, axis chord, velocity, angular velocity mixed);
+    ``clearance`` [m] between the flying bar's capsule and every link capsule (radius
+    ``link_radius`` [m]; the hand a capsule from the wrist centre ``palm`` [m] along the
+    approach axis); the bar is checked at ``bar_points`` points (a conservative bound, see
+    :mod:`gen.regrasp.spatial_constraints`); ``sep_margin`` [m/s²]: the least acceleration
+    of the bar away from the palm along the approach axis at the release; ``slip_max`` [m/s]:
+    the largest relative speed of the jaws' contact points and the bar at the catch (and of
+    the bar's ends from a spin at the release); ``wrist_margin``: ``sin q5 ≥`` this at release
+    and catch (away from the wrist singularity)."""
+
+    q0: tuple = (0.0, -0.6, 2.4, 0.0, 0.8, 0.0)
+    hold: float = 0.2
+    shift: float = 0.04
+    tau_max: tuple = (97.6, 186.4, 89.4, 24.2, 20.1, 21.3)
+    q_min: tuple = (-2.79, -3.93, -0.79, -1.92, -1.75, -4.64)
+    q_max: tuple = (2.79, 0.79, 3.93, 2.97, 1.75, 4.64)
+    qd_max: tuple = (8.0, 8.0, 8.0, 10.0, 10.0, 10.0)
+    floor: float = 0.3
+    tol_release: float = 0.02
+    tol_catch: float = 1e-3
+    object: GraspedObject = GraspedObject()
+    clearance: float = 0.005
+    link_radius: float = 0.03
+    palm: float = 0.05
+    bar_points: int = 5
+    sep_margin: float = 0.1
+    slip_max: float = 0.02
+    wrist_margin: float = 0.1

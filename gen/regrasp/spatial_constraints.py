@@ -1,0 +1,325 @@
+"""Constraint functions ``Ψ(λ, σ) ≤ 0`` of a spatial regrasp (:mod:`gen.regrasp.spatial`) and
+their ``∂Ψ/∂λ``, emitted through the kernel IR with the same kernel names as the planar module
+(:func:`gen.regrasp.constraints.regrasp_module`), so ``nhgen regrasp`` and SKIP plan both.
+
+Every component is dimensionless and ≤ 0 when satisfied:
+
+- per phase (release ``t = λ t_r``, intercept ``t = t_r + λ t_f``, stop ``t = t_g + λ t_s``):
+  the torque, joint and speed limits (:func:`gen.regrasp.constraints.limit_constraints`) with
+  the inverse dynamics ``M q̈ + C q̇ + G + Γ`` of the arm plus, while the bar is held (release
+  and stop), its wrench (:func:`payload_torque`); ``bar_end{1,2}_floor``:
+  ``(floor + r_o − z_end)/(L_o + 2 r_o)``; ``hand_floor``: the wrist centre above the floor.
+- the interception (the bar in flight): ``clear_seg<j>_pt<k>``:
+  ``((R + h/2)² − d²)/(L_o + 2 r_o)²`` with ``d`` the distance of the bar's sample point k to
+  link segment j (:func:`gen.regrasp.geometry.point_segment_distance2` in 3-D),
+  ``R = r_o + r_link + clearance`` and ``h = L_o/bar_points``. The samples sit at
+  ``−L/2 + h (k + ½)`` along the axis, so every point of the bar's segment is within ``h/2`` of
+  one, and ``d_k ≥ R + h/2`` for all k implies a segment–segment distance ``≥ R`` — a
+  conservative form without the 3-D segment–segment case analysis (it can reject a toss that
+  clears by less than ``h/2``). The segments: the skeleton's
+  (:func:`gen.regrasp.spatial.dh_chain_points`, offsets included) and the hand, from the wrist
+  centre ``palm`` along the approach axis.
+- events (σ only): ``release_parallel``: ``sin²∠(a, v_w)/tol_release² − 1`` from the
+  polynomials' end state (the paper's eq. (6)); ``release_spin``: ``|ω|² (L/2)²/slip_max² − 1``
+  (the flight model has no spin); ``release_separation``: ``(a_sep − a·(−g e_z − ĉ̈))/g``, the bar's
+  acceleration away from the hand point at its centre along the approach axis;
+  ``catch``: ``‖ξ(t_g) − ζ‖²/tol_catch² − 1`` with ξ = (centre in the tool frame minus
+  ``(0, 0, hold + shift)``, chord of the axes, hand-point minus bar velocity, hand ω);
+  ``catch_slip{1,2}``: ``|Δv|²/slip_max² − 1`` at the jaw contacts ``c ± (w_o/2) x_tool``;
+  ``wrist_release``/``wrist_catch``: ``(wrist_margin − sin q5)/wrist_margin``.
+
+``∂Ψ/∂λ``: :func:`gen.regrasp.constraints.lambda_derivative` through the definitions, the
+torques and Ψ in CSE'd form first, as the planar module does.
+"""
+
+from __future__ import annotations
+
+import sympy
+
+from ..ir import AUXILIARY, Argument, Kernel, KernelModule, ModuleMetadata, column, parameter_argument
+from ..symbols import symbol
+from .constraints import EPS_SPEED2, ConstraintSet, lambda_derivative, limit_constraints, prune, shared_pieces
+from .geometry import point_segment_distance2
+from .motion import PHASES
+from .spatial import SpatialRegraspMotion, _cross, _dot
+
+
+def object_scale(motion):
+    return motion.bar["length"] + 2 * motion.bar["radius"]
+
+
+def arm_inverse_dynamics(arm, q, qd, qdd) -> sympy.Matrix:
+    """``M q̈ + C q̇ + G + Γ`` (6, 1) at the given symbols."""
+    tau = arm.M * sympy.Matrix(qdd) + arm.C * sympy.Matrix(arm.qd) + arm.G + arm.friction
+    mapping = dict(zip(arm.q, q))
+    mapping.update(zip(arm.qd, qd))
+    return tau.xreplace(mapping)
+
+
+def payload_torque(motion: SpatialRegraspMotion, hand, offset) -> list:
+    """The joint torques (6) that hold the bar rigidly at ``c = w + offset·a`` (its axis
+    along ``a``) during the hand's motion ``hand`` (:class:`gen.regrasp.spatial.HandState`):
+    ``τ = J_vᵀ F + J_ωᵀ (N + (c − w) × F)`` with ``F = m (c̈ + g e_z)``, ``N = I α + ω × I ω``,
+    ``I = I_t 1 + (I_a − I_t) a aᵀ`` (world frame), ``J_v``, ``J_ω`` the arm's Jacobian at the
+    wrist centre (= the tool origin)."""
+    bar, arm = motion.bar, motion.arm
+    m, I_t, I_a, g = bar["mass"], bar["I_t"], bar["I_a"], motion.g
+    a, om, al = hand.a, hand.omega, hand.alpha
+    r = tuple(offset * ai for ai in a)
+    acc = hand.point_acceleration(r)
+    F = (m * acc[0], m * acc[1], m * (acc[2] + g))
+    aw, aa = _dot(a, om), _dot(a, al)
+    oxa = _cross(om, a)
+    N = tuple(I_t * al[i] + (I_a - I_t) * (a[i] * aa + aw * oxa[i]) for i in range(3))
+    rxF = _cross(r, F)
+    Mw = tuple(N[i] + rxF[i] for i in range(3))
+    sub = dict(zip(arm.q, hand.q))
+    J = arm.jacobian
+    return [sympy.Add(*[J[i, j].xreplace(sub) * F[i] for i in range(3)])
+            + sympy.Add(*[J[3 + i, j].xreplace(sub) * Mw[i] for i in range(3)]) for j in range(arm.n)]
+
+
+def phase_torques(motion: SpatialRegraspMotion):
+    """``[τ_release, τ_intercept, τ_stop]`` (6-lists): the bar held at ``hold`` while released,
+    free while intercepted, held at ``hold + shift`` while stopping."""
+    arm, bar = motion.arm, motion.bar
+    out = []
+    for phase, hand, offset in zip(motion.phases, motion.phase_hands,
+                                   (bar["hold"], None, bar["hold"] + bar["shift"])):
+        tau = list(arm_inverse_dynamics(arm, phase.q, phase.qd, phase.qdd))
+        if offset is not None:
+            tau = [t + p for t, p in zip(tau, payload_torque(motion, hand, offset))]
+        out.append(tau)
+    return out
+
+
+def bar_samples(motion, centre, axis):
+    """The bar's sample points ``c + (−L/2 + h (k + ½)) u``, k = 0 … m − 1, h = L/m."""
+    m = motion.task.bar_points
+    L = motion.bar["length"]
+    return [tuple(centre[i] + (-L / 2 + L * sympy.Rational(2 * k + 1, 2 * m)) * axis[i] for i in range(3))
+            for k in range(m)]
+
+
+def link_segments(motion, hand):
+    """``[(name, a, b)]``: the skeleton's segments at the hand's joints and the hand's capsule."""
+    sub = dict(zip(motion.arm.q, hand.q))
+    points = [tuple(sympy.sympify(c).xreplace(sub) for c in p) for p in motion.chain]
+    segs = [(f"seg{j + 1}", points[j], points[j + 1]) for j in range(len(points) - 1)]
+    palm = motion.options["limits"]["palm"]
+    segs.append(("hand", hand.w, tuple(hand.w[i] + palm * hand.a[i] for i in range(3))))
+    return segs
+
+
+def _phase_constraints(motion, phase, hand, torque, hoist):
+    lim = motion.options["limits"]
+    bar = motion.bar
+    L, r_o = bar["length"], bar["radius"]
+    scale = object_scale(motion)
+    out = limit_constraints(6, lim, phase, torque)
+    if phase.name == "intercept":
+        centre, axis = bar["centre"], bar["axis"]
+    else:
+        off = bar["hold"] if phase.name == "release" else bar["hold"] + bar["shift"]
+        centre, axis = tuple(hand.w[i] + off * hand.a[i] for i in range(3)), hand.a
+    for k, sign in ((1, 1), (2, -1)):
+        out.append((f"bar_end{k}_floor", (lim["floor"] + r_o - (centre[2] + sign * L / 2 * axis[2])) / scale))
+    out.append(("hand_floor", (lim["floor"] - hand.w[2]) / scale))
+    if phase.name == "intercept":
+        R = r_o + lim["link_radius"] + lim["clearance"]
+        h = L / motion.task.bar_points
+        for name, a, b in link_segments(motion, hand):
+            for k, p in enumerate(bar_samples(motion, centre, axis)):
+                tag = f"{name}_pt{k + 1}"
+                d2 = point_segment_distance2(p, a, b, hoist(tag))
+                out.append((f"clear_{tag}", ((R + h / 2) ** 2 - d2) / scale ** 2))
+    return [(f"{phase.name}.{name}", e) for name, e in out]
+
+
+def relative_state(motion, hand, centre, vel, axis):
+    """ξ (12): the bar's centre in the tool frame minus ``(0, 0, hold + shift)``, the axis
+    chord ``u − a``, the hand point's velocity at the bar's centre minus the bar's, the hand's ω."""
+    bar = motion.bar
+    R = [hand.x, _cross(hand.a, hand.x), hand.a]  # the tool frame's axes x, y = z × x, z
+    e = tuple(centre[i] - hand.w[i] for i in range(3))
+    local = [_dot(R[k], e) for k in range(3)]
+    local[2] = local[2] - (bar["hold"] + bar["shift"])
+    vh = hand.point_velocity(e)
+    return tuple(local) + tuple(axis[i] - hand.a[i] for i in range(3)) + tuple(
+        vh[i] - vel[i] for i in range(3)) + tuple(hand.omega)
+
+
+def event_constraints(motion):
+    lim = motion.options["limits"]
+    bar, g = motion.bar, motion.g
+    hr, hc = motion.hand_release, motion.hand_catch
+    out = []
+    v = hr.v
+    cr = _cross(hr.a, v)
+    out.append(("event.release_parallel", _dot(cr, cr) / ((_dot(v, v) + EPS_SPEED2) * lim["tol_release"] ** 2) - 1))
+    out.append(("event.release_spin", _dot(hr.omega, hr.omega) * (bar["length"] / 2) ** 2 / lim["slip_max"] ** 2 - 1))
+    off = tuple(bar["hold"] * ai for ai in hr.a)
+    acc = hr.point_acceleration(off)
+    rel = -_dot(hr.a, acc) - g * hr.a[2]  # a · ((0, 0, −g) − c̈_hand)
+    out.append(("event.release_separation", (lim["sep_margin"] - rel) / g))
+    xi = relative_state(motion, hc, bar["catch_centre"], bar["catch_vel"], bar["axis"])
+    out.append(("event.catch", _dot(xi, xi) / lim["tol_catch"] ** 2 - 1))
+    half = bar["width"] / 2
+    for k, sign in enumerate((1, -1), start=1):
+        contact = tuple(bar["catch_centre"][i] + sign * half * hc.x[i] - hc.w[i] for i in range(3))
+        vh = hc.point_velocity(contact)
+        dv = tuple(vh[i] - bar["catch_vel"][i] for i in range(3))
+        out.append((f"event.catch_slip{k}", _dot(dv, dv) / lim["slip_max"] ** 2 - 1))
+    out.append(("event.wrist_release", (lim["wrist_margin"] - motion.release["s5"]) / lim["wrist_margin"]))
+    out.append(("event.wrist_catch", (lim["wrist_margin"] - motion.catch["s5"]) / lim["wrist_margin"]))
+    return out
+
+
+def spatial_regrasp_constraints(motion: SpatialRegraspMotion):
+    """``(ConstraintSet, hoisted)``: Ψ, ∂Ψ/∂λ and the definitions (the torques as
+    ``tau_<phase>_<j>``, the clearance's projection parameters as ``clamp_<piece>``)."""
+    definitions = list(motion.definitions)
+    torques = []
+    for phase, tau in zip(motion.phases, phase_torques(motion)):
+        syms = []
+        for j in range(6):
+            sym = symbol(f"tau_{phase.name}_{j + 1}")
+            definitions.append((sym, tau[j]))
+            syms.append(sym)
+        torques.append(sympy.Matrix(syms))
+    n_motion = len(motion.definitions)
+    chain, reduced = shared_pieces(definitions[n_motion:], "tau_part")
+    definitions = definitions[:n_motion] + list(chain) + list(reduced)
+
+    def hoist(name):
+        def make(expr):
+            sym = symbol(f"clamp_{name}")
+            definitions.append((sym, expr))
+            return sym
+        return make
+
+    items = []
+    for phase, hand, tau in zip(motion.phases, motion.phase_hands, torques):
+        items += _phase_constraints(motion, phase, hand, tau, hoist)
+    items += event_constraints(motion)
+    names = tuple(n for n, _ in items)
+    chain, reduced = shared_pieces([(None, e) for _, e in items], "psi_part")
+    definitions = tuple(definitions) + chain
+    psi = tuple(e for _, e in reduced)
+    dd, dpsi = lambda_derivative(psi, prune(definitions, psi), motion.lam)
+    return ConstraintSet(names, psi, dpsi, definitions, dd, motion.lam, tuple(torques))
+
+
+def link_gaps(motion, hand):
+    """Per segment (skeleton and hand), the sampled gap ``min_k d_k − r_o − r_link`` [m] to the
+    flying bar (a plotting output; the certified gap is ``h/2`` less). ``(definitions, gaps)``."""
+    lim, bar = motion.options["limits"], motion.bar
+    defs, gaps = [], []
+    for name, a, b in link_segments(motion, hand):
+        values = []
+        for k, p in enumerate(bar_samples(motion, bar["centre"], bar["axis"])):
+            sym = symbol(f"gap_{name}_{k + 1}_d2")
+            defs.append((sym, point_segment_distance2(p, a, b)))
+            values.append(sym)
+        m = values[0]
+        for v in values[1:]:
+            m = (m + v - sympy.Abs(m - v)) / 2
+        gaps.append(sympy.sqrt(m) - bar["radius"] - lim["link_radius"])
+    return tuple(defs), gaps
+
+
+def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: str = "0" * 64,
+                           description: str | None = None) -> KernelModule:
+    """The regrasp kernels of a spatial ``motion`` (names as the planar module's):
+
+    - ``psi``/``dpsi_dlam(lam, sigma, p)`` → (..., n_c), names in ``CONSTRAINTS``
+    - ``torques(lam, sigma, p)`` → (..., 3, 6): per phase (release, intercept, stop)
+    - ``reference(lam, sigma, p)`` → (..., 3, 18): per phase (q, q̇, q̈)
+    - ``flight(lam, sigma, p)`` → (..., 9): the bar's centre, velocity and (fixed) axis at t_r + λ t_f
+    - ``relative_state(lam, sigma, p)`` → ξ (..., 12) during the flight (goal: 0 at λ = 1)
+    - ``release_state``/``catch_state(sigma, p)`` → (..., 18): q, q̇, wrist centre, its velocity
+    - ``goal_time``, ``rest_time(sigma, p)`` → (..., 1); ``effort_density`` (..., 1);
+      ``clearance(lam, sigma, p)`` → (..., n_seg): sampled gaps per segment during the flight
+    """
+    cs = spatial_regrasp_constraints(motion)
+    lam = Argument("lam", (motion.lam,), "normalised phase time λ in [0, 1], last axis (1): t = λ t_r in "
+                   "the release phase, t = t_r + λ t_f in the interception, t = t_g + λ t_s in the stop", AUXILIARY)
+    sigma = Argument("sigma", tuple(motion.sigma), "motion parameters σ, last axis ("
+                     + ", ".join(motion.sigma_names()) + ")", AUXILIARY)
+    p = parameter_argument(motion.params)
+    defs, torques = cs.definitions, cs.torques
+    rel, inter, stop = motion.phases
+    n_c = len(cs.names)
+    free = {}
+
+    def kernel(kname, args, entries, shape, output_name, doc, extra_defs=()):
+        entries = list(entries)
+        used = prune(tuple(defs) + tuple(extra_defs), entries, free)
+        matrix = column(entries) if len(shape) == 1 else sympy.Matrix(shape[0], shape[1], entries)
+        return Kernel(kname, args, matrix, shape, output_name, doc, definitions=used)
+
+    lim = motion.options["limits"]
+    gap_defs, gaps = link_gaps(motion, motion.phase_hands[1])
+    effort = sympy.Add(*[T * sympy.Add(*[(tau[j] / lim["tau_max"][j]) ** 2 for j in range(6)])
+                         for T, tau in ((motion.t_r, torques[0]), (motion.t_f, torques[1]), (motion.t_s, torques[2]))])
+    R, C = motion.release, motion.catch
+    bar = motion.bar
+    xi = relative_state(motion, motion.phase_hands[1], bar["centre"], bar["vel"], bar["axis"])
+    kernels = (
+        kernel("psi", (lam, sigma, p), cs.psi, (n_c,), "psi",
+               f"Constraint values Ψ(λ, σ), feasible where every entry is <= 0; entries in CONSTRAINTS order. "
+               f"Shape (..., {n_c})."),
+        kernel("dpsi_dlam", (lam, sigma, p), cs.dpsi, (n_c,), "dpsi",
+               f"∂Ψ/∂λ (symbolic, through the motion's definitions). Shape (..., {n_c}).",
+               cs.derivative_definitions),
+        kernel("torques", (lam, sigma, p), list(torques[0]) + list(torques[1]) + list(torques[2]), (3, 6), "tau",
+               "Inverse-dynamics joint torques of the planned motion: row 0 release phase (bar held) at "
+               "t = λ t_r, row 1 interception at t = t_r + λ t_f, row 2 stop (bar held at hold + shift) at "
+               "t = t_g + λ t_s. Shape (..., 3, 6)."),
+        kernel("reference", (lam, sigma, p), list(rel.q + rel.qd + rel.qdd) + list(inter.q + inter.qd + inter.qdd)
+               + list(stop.q + stop.qd + stop.qdd), (3, 18), "ref",
+               "Planned joint motion (q1..6, qd1..6, qdd1..6): row 0 release phase at t = λ t_r, row 1 "
+               "interception at t = t_r + λ t_f, row 2 stop at t = t_g + λ t_s. Shape (..., 3, 18)."),
+        kernel("flight", (lam, sigma, p), list(bar["centre"]) + list(bar["vel"]) + list(bar["axis"]), (9,), "bar",
+               "The bar in free flight at t = t_r + λ t_f: centre (x, y, z), velocity, axis (fixed: no spin). "
+               "Shape (..., 9)."),
+        kernel("relative_state", (lam, sigma, p), xi, (12,), "xi",
+               "Relative state ξ at t = t_r + λ t_f: bar centre in the tool frame minus (0, 0, hold + shift), axis "
+               "chord, hand-point minus bar velocity, hand angular velocity; the goal is ξ(1) = 0. Shape (..., 12)."),
+        kernel("release_state", (sigma, p), list(R["q"] + R["qd"] + R["w"] + R["v"]), (18,), "release",
+               "Required state at release t_r: q, q̇, wrist centre and its velocity. Shape (..., 18)."),
+        kernel("catch_state", (sigma, p), list(C["q"] + C["qd"] + C["w"] + C["v"]), (18,), "catch",
+               "Required state at the catch t_g: q, q̇, wrist centre and its velocity. Shape (..., 18)."),
+        kernel("goal_time", (sigma, p), [motion.t_g], (1,), "t_g", "Catch time t_g = t_r + t_f. Shape (..., 1)."),
+        kernel("rest_time", (sigma, p), [motion.t_g + motion.t_s], (1,), "t_end",
+               "Time at rest t_g + t_s (the end of the stop phase). Shape (..., 1)."),
+        kernel("effort_density", (lam, sigma, p), [effort], (1,), "effort",
+               "Σ over phases of T_phase Σ_j (τ_j/τ_max,j)²: its integral over λ in [0, 1] is the effort "
+               "∫ Σ_j (τ_j/τ_max,j)² dt over [0, t_g + t_s]. Shape (..., 1)."),
+        kernel("clearance", (lam, sigma, p), gaps, (len(gaps),), "gap",
+               "Sampled gap [m] between each segment's capsule (skeleton, then the hand) and the flying bar's at "
+               f"t = t_r + λ t_f (min over the bar's samples minus both radii). Shape (..., {len(gaps)}).", gap_defs),
+    )
+    constants = {
+        "SIGMA": motion.sigma_names(),
+        "SIGMA_DOC": tuple(motion.sigma_doc),
+        "CONSTRAINTS": cs.names,
+        "PHASES": PHASES,
+        "TIME_MAP": "release: t = lam * t_r; intercept: t = t_r + lam * t_f; stop: t = t_g + lam * t_s; "
+                    "t_g = t_r + t_f",
+        "OPTIONS": {k: v for k, v in motion.options.items() if k != "limits"},
+    }
+    return KernelModule(
+        name=name,
+        description=(description if description is not None else
+                     f"Dynamic regrasp (SKIP, Sintov & Shapiro 2014) of a {bar['shape']} by a 6-axis arm with a "
+                     f"spherical wrist: constraints Ψ(λ, σ) over {len(motion.sigma)} motion parameters; arm: "
+                     f"{motion.arm.description}"),
+        state=(), inputs=(),
+        params=dict((s.name, float(v)) for s, v in motion.params.items()),
+        domain=(), kernels=kernels, spec_hash=spec_hash,
+        metadata=ModuleMetadata(
+            convention="sigma (..., k) in SIGMA order: the motion parameters; lam (..., 1): the normalised "
+                       "phase time; no state, no inputs and no domain conditions"),
+        constants=constants, kind="regrasp",
+    )
