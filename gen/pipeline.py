@@ -70,12 +70,32 @@ def regrasp_kernel_module(spec, progress=None, force=False):
 
     say = progress or (lambda message: None)
     r = spec.regrasp
+    if r.preset is not None:
+        return _spatial_regrasp_module(spec, say)
     say(f"deriving the dynamics of a planar {len(r.links)}-R arm")
     arm = planar_arm([Link(*link) for link in r.links], gravity=r.gravity)
     say("building the regrasp motion and its constraints")
     motion = regrasp_motion(arm, r.task, **r.options)  # σ's layout: r.sigma_names
     try:
         return regrasp_module(spec.name, motion, spec_hash(spec.source_text), spec.description or None), ()
+    except NameClash as clash:
+        raise _located_clash(spec, clash) from None
+
+
+def _spatial_regrasp_module(spec, say):
+    """The regrasp kernels of a spatial preset arm (gen.regrasp.spatial)."""
+    from .dynamics import presets
+    from .regrasp.spatial import dh_chain_points, spatial_regrasp_motion
+    from .regrasp.spatial_constraints import spatial_regrasp_module
+
+    r = spec.regrasp
+    say(f"deriving the dynamics of the {r.preset} preset")
+    arm = getattr(presets, r.preset)(gravity=r.gravity)
+    rows, _ = getattr(presets, f"{r.preset}_rows")()
+    say("building the spatial regrasp motion and its constraints")
+    motion = spatial_regrasp_motion(arm, r.task, dh_chain_points(rows, arm), **r.options)
+    try:
+        return spatial_regrasp_module(spec.name, motion, spec_hash(spec.source_text), spec.description or None), ()
     except NameClash as clash:
         raise _located_clash(spec, clash) from None
 

@@ -106,14 +106,19 @@ class RegraspProblem:
     cost: str
     line: int | None
     motion: dict = None
+    preset: str | None = None  # a spatial arm (ARM_PRESETS): task is a SpatialRegraspTask, links = ()
 
     @property
     def options(self) -> dict:
+        if self.preset is not None:
+            return {**SPATIAL_MOTION_DEFAULTS, **(self.motion or {})}
         return {**MOTION_DEFAULTS, **(self.motion or {})}
 
     @property
     def sigma_names(self) -> tuple[str, ...]:
         o = self.options
+        if self.preset is not None:
+            return spatial_sigma_layout(o["release_degree"], o["intercept_degree"])
         return sigma_layout(len(self.links), o["release_degree"], o["intercept_degree"], o["release_orientation"])
 
     @property
@@ -145,6 +150,8 @@ def read_regrasp_spec(reader, data: dict, text: str) -> RegraspSpec:
 def read_regrasp(reader, value, path=("regrasp",)) -> RegraspProblem:
     body = reader.mapping(value, path, "a mapping with arm, task and box")
     reader.check_keys(body, path, ("arm", "box"), ("task", "object", "motion", "cost"), "regrasp")
+    if isinstance(body["arm"], dict) and "preset" in body["arm"]:
+        return _read_spatial(reader, body, path)
     links, gravity = _read_arm(reader, body["arm"], path + ("arm",))
     task = _read_task(reader, body.get("task", {}), path + ("task",), len(links))
     if "object" in body:
@@ -181,8 +188,9 @@ def _read_motion(reader, value, path) -> dict:
 
 
 def _read_arm(reader, value, path):
-    arm = reader.mapping(value, path, "a mapping with links (and optionally gravity)")
-    reader.check_keys(arm, path, ("links",), ("gravity",), "regrasp.arm")
+    arm = reader.mapping(value, path, "a mapping with links (and optionally gravity), or {preset: "
+                         + ", ".join(ARM_PRESETS) + "}")
+    reader.check_keys(arm, path, ("links",), ("gravity",), "regrasp.arm (a planar arm's links, or a preset)")
     where = path + ("links",)
     items = reader.sequence(arm["links"], where, f"a list of 3 to {MAX_JOINTS} links (a planar n-R arm)")
     if not 3 <= len(items) <= MAX_JOINTS:
@@ -300,12 +308,12 @@ class SpatialRegraspTask:
     the bar's ends from a spin at the release); ``wrist_margin``: ``sin q5 ≥`` this at release
     and catch (away from the wrist singularity)."""
 
-    q0: tuple = (0.0, -0.6, 2.4, 0.0, 0.8, 0.0)
+    q0: tuple = (0.0, -0.4, -0.6, 0.0, 1.0, 0.0)
     hold: float = 0.2
     shift: float = 0.04
     tau_max: tuple = (97.6, 186.4, 89.4, 24.2, 20.1, 21.3)
-    q_min: tuple = (-2.79, -3.93, -0.79, -1.92, -1.75, -4.64)
-    q_max: tuple = (2.79, 0.79, 3.93, 2.97, 1.75, 4.64)
+    q_min: tuple = (-2.79, -0.78, -3.92, -1.91, -1.74, -4.64)
+    q_max: tuple = (2.79, 3.92, 0.78, 2.96, 1.74, 4.64)
     qd_max: tuple = (8.0, 8.0, 8.0, 10.0, 10.0, 10.0)
     floor: float = 0.3
     tol_release: float = 0.02
@@ -318,3 +326,72 @@ class SpatialRegraspTask:
     sep_margin: float = 0.1
     slip_max: float = 0.02
     wrist_margin: float = 0.1
+SPATIAL_MOTION_DEFAULTS = {"release_degree": 5, "intercept_degree": 4}
+_SPATIAL_VECTORS = ("q0", "tau_max", "q_min", "q_max", "qd_max")
+_SPATIAL_POSITIVE = ("tau_max", "qd_max", "tol_release", "tol_catch", "clearance", "link_radius", "palm",
+                     "slip_max", "wrist_margin", "hold")
+
+
+def _read_spatial(reader, body, path) -> RegraspProblem:
+    """``regrasp: {arm: {preset, gravity}, task, object, motion, box, cost}`` for a spatial arm."""
+    at = path + ("arm",)
+    arm = body["arm"]
+    reader.check_keys(arm, at, ("preset",), ("gravity",), "regrasp.arm (a spatial preset)")
+    preset = reader.choice(arm["preset"], at + ("preset",), ARM_PRESETS)
+    gravity = positive_number(reader, arm.get("gravity", 9.81), at + ("gravity",), "gravity")
+    task = _read_spatial_task(reader, body.get("task", {}), path + ("task",))
+    if "object" in body:
+        obj = _read_object(reader, body["object"], path + ("object",))
+        if obj.shape not in ("bar", "cylinder"):
+            raise reader.error(path + ("object", "shape"), "bar or cylinder (a spatial arm holds it along its "
+                               "approach axis)", obj.shape)
+        task = replace(task, object=obj)
+    motion_path = path + ("motion",)
+    mbody = reader.mapping(body.get("motion", {}), motion_path,
+                           "a mapping of motion options: " + ", ".join(SPATIAL_MOTION_DEFAULTS))
+    reader.check_keys(mbody, motion_path, (), tuple(SPATIAL_MOTION_DEFAULTS), "regrasp.motion (a spatial arm)")
+    motion = {}
+    for key, raw in mbody.items():
+        x = constant_number(reader, raw, motion_path + (key,))
+        low = 3 if key == "release_degree" else 4
+        if x != int(x) or not low <= x <= 9:
+            raise reader.error(motion_path + (key,), f"a whole number in [{low}, 9]", f"{x:g}")
+        motion[key] = int(x)
+    o = {**SPATIAL_MOTION_DEFAULTS, **motion}
+    box = _read_box(reader, body["box"], path + ("box",), spatial_sigma_layout(o["release_degree"], o["intercept_degree"]))
+    cost = reader.choice(body.get("cost", "time"), path + ("cost",), COSTS)
+    return RegraspProblem((), gravity, task, box, cost, reader.line(path), motion, preset)
+
+
+def _read_spatial_task(reader, value, path) -> SpatialRegraspTask:
+    task = reader.mapping(value, path, "a mapping of task values (SpatialRegraspTask fields)")
+    names = tuple(f.name for f in fields(SpatialRegraspTask) if f.name != "object")
+    reader.check_keys(task, path, (), names, "regrasp.task (a spatial arm)")
+    values = {}
+    for key, raw in task.items():
+        at = path + (key,)
+        if key in _SPATIAL_VECTORS:
+            items = reader.sequence(raw, at, f"a list of {SPATIAL_JOINTS} numbers", SPATIAL_JOINTS)
+            xs = tuple(constant_number(reader, x, at + (i,)) for i, x in enumerate(items))
+            if key in _SPATIAL_POSITIVE:
+                for i, x in enumerate(xs):
+                    if not x > 0:
+                        raise reader.error(at + (i,), f"{key} > 0", f"{x:g}")
+            values[key] = xs
+        elif key == "bar_points":
+            x = constant_number(reader, raw, at)
+            if x != int(x) or not 2 <= x <= 20:
+                raise reader.error(at, "a whole number of sample points in [2, 20]", f"{x:g}")
+            values[key] = int(x)
+        elif key in _SPATIAL_POSITIVE:
+            values[key] = positive_number(reader, raw, at, key)
+        else:
+            values[key] = constant_number(reader, raw, at)
+    if "wrist_margin" in values and not values["wrist_margin"] < 1:
+        raise reader.error(path + ("wrist_margin",), "a sine below 1", f"{values['wrist_margin']:g}")
+    result = SpatialRegraspTask(**values)
+    for j, (lo, hi) in enumerate(zip(result.q_min, result.q_max)):
+        if not lo < hi:
+            raise reader.error(path + ("q_max" if "q_max" in task else "q_min",),
+                               f"q_min < q_max for joint {j + 1}", f"[{lo:g}, {hi:g}]")
+    return result
