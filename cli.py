@@ -476,8 +476,12 @@ def cmd_regrasp(args) -> int:
         print(f"nhgen: {args.spec} is not a {wanted.kind} spec (it has no top-level '{wanted.keys[0]}:' "
               "section)", file=sys.stderr)
         return EXIT_BAD_INPUT
-    folder, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
     r = spec.regrasp
+    if args.plot and r.preset is not None:
+        print(f"nhgen: --plot draws planar arms only; {args.spec} has the spatial arm {r.preset} "
+              "(plan without --plot; plan.json holds σ)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    folder, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
     if tuple(k.SIGMA) != r.sigma_names:
         print(f"nhgen: {folder} has σ = {k.SIGMA}, not the spec's box entries {r.sigma_names}", file=sys.stderr)
         return EXIT_FAILED
