@@ -287,6 +287,11 @@ def test_feasible_plans_stay_within_the_limits(k, p, feasible):
     speeds and the torques (recomputed by the recursion here, with the bar in the hand) within
     their bounds, and end at rest."""
     ok, _ = feasible
+    for s in ok[:4]:
+        check_limits_and_rest(k, p, s)
+
+
+def check_limits_and_rest(k, p, s):
     lo = np.array([k.PARAMS[f"q_min{j}"] for j in range(1, 7)])
     hi = np.array([k.PARAMS[f"q_max{j}"] for j in range(1, 7)])
     qd_max = np.array([k.PARAMS[f"qd_max{j}"] for j in range(1, 7)])
@@ -295,15 +300,14 @@ def test_feasible_plans_stay_within_the_limits(k, p, feasible):
     I_b = np.diag([m * L ** 2 / 12, m * L ** 2 / 12, m * r ** 2 / 2])
     hold, shift = k.PARAMS["hold"], k.PARAMS["shift"]
     lam = np.linspace(0, 1, 1001)
-    for s in ok[:4]:
-        ref = k.reference(lam[:, None], s[None, :], p)
-        q, qd = ref[..., :6], ref[..., 6:12]
-        assert np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)
-        assert np.all(np.abs(qd) <= qd_max + 1e-9)
-        for row, load in ((0, (m, np.array([0, 0, hold]), I_b)), (1, None), (2, (m, np.array([0, 0, hold + shift]), I_b))):
-            for x in ref[::50, row]:
-                assert np.all(np.abs(rnea(x[:6], x[6:12], x[12:18], load)) <= tau_max + 1e-6)
-        assert np.abs(ref[-1, 2, 6:18]).max() < 1e-6
+    ref = k.reference(lam[:, None], s[None, :], p)
+    q, qd = ref[..., :6], ref[..., 6:12]
+    assert np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)
+    assert np.all(np.abs(qd) <= qd_max + 1e-9)
+    for row, load in ((0, (m, np.array([0, 0, hold]), I_b)), (1, None), (2, (m, np.array([0, 0, hold + shift]), I_b))):
+        for x in ref[::50, row]:
+            assert np.all(np.abs(rnea(x[:6], x[6:12], x[12:18], load)) <= tau_max + 1e-6)
+    assert np.abs(ref[-1, 2, 6:18]).max() < 1e-6
 
 
 def test_release_separation_and_catch_slip_closed_forms(k, p, feasible):
@@ -375,3 +379,18 @@ def test_an_arm_without_a_spherical_wrist_is_refused():
     arm = dh_arm(rows, [SpatialLink(1.0) for _ in rows])
     with pytest.raises(ValueError, match="spherical wrist"):
         spherical_wrist(arm)
+
+
+@pytest.mark.slow
+def test_skip_plans_seed_0_and_its_plan_is_physical(k, spec, p):
+    """SKIP (certified S_max) on the example's box, seed 0: a plan, whose σ* keeps every Ψ ≤ 0 on
+    10 000 λ per phase, the bar off the arm by the dense distance here, the limits (Newton–Euler
+    torques here) and ends at rest. (Seeds 0–5 from the CLI: README.)"""
+    from gen.planners.skip import dense_max, skip
+
+    result = skip(k, spec.lower, spec.upper, p, seed=0)
+    assert result.success, result.message
+    s = np.asarray(result.sigma, float)
+    assert dense_max(k, s, p, points=10_000).max() <= 0
+    assert dense_gap(k, s, p, np.linspace(0, 1, 201)).min() > k.PARAMS["r_o"] + k.PARAMS["link_radius"]
+    check_limits_and_rest(k, p, s)
