@@ -476,12 +476,8 @@ def cmd_regrasp(args) -> int:
         print(f"nhgen: {args.spec} is not a {wanted.kind} spec (it has no top-level '{wanted.keys[0]}:' "
               "section)", file=sys.stderr)
         return EXIT_BAD_INPUT
-    r = spec.regrasp
-    if args.plot and r.preset is not None:
-        print(f"nhgen: --plot draws planar arms only; {args.spec} has the spatial arm {r.preset} "
-              "(plan without --plot; plan.json holds σ)", file=sys.stderr)
-        return EXIT_BAD_INPUT
     folder, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
+    r = spec.regrasp
     if tuple(k.SIGMA) != r.sigma_names:
         print(f"nhgen: {folder} has σ = {k.SIGMA}, not the spec's box entries {r.sigma_names}", file=sys.stderr)
         return EXIT_FAILED
@@ -513,9 +509,10 @@ def cmd_regrasp(args) -> int:
     sigma, t_r, t_g = plan.raw.sigma, plan.extra["t_r"], plan.extra["t_g"]
 
     def plot(path):
-        from gen.planners.plot import plot_regrasp
+        from gen.planners.plot import plot_regrasp, plot_regrasp_spatial
 
-        plot_regrasp(k, sigma, p, path, f"{spec.name}: t_r = {t_r:.3f} s, t_g = {t_g:.3f} s, "
+        draw = plot_regrasp_spatial if hasattr(k, "skeleton") else plot_regrasp  # a spatial arm: 3-D view
+        draw(k, sigma, p, path, f"{spec.name}: t_r = {t_r:.3f} s, t_g = {t_g:.3f} s, "
                      f"at rest at {plan.extra['t_rest']:.3f} s")
 
     return _finish(args, plan, plot)

@@ -394,3 +394,32 @@ def test_skip_plans_seed_0_and_its_plan_is_physical(k, spec, p):
     assert dense_max(k, s, p, points=10_000).max() <= 0
     assert dense_gap(k, s, p, np.linspace(0, 1, 201)).min() > k.PARAMS["r_o"] + k.PARAMS["link_radius"]
     check_limits_and_rest(k, p, s)
+
+
+def test_skeleton_kernel_is_the_dh_chain(k, spec, p):
+    """The capsules' skeleton (dh_chain_points, emitted as ``skeleton``) is the test's DH chain:
+    base, o1, o2, o2 + d3 z2, o3, wrist centre; then the hand's tip and the bar's ends."""
+    S = draws(spec, 3, 8)
+    lam = np.linspace(0, 1, 3)
+    sk = k.skeleton(lam[None, :, None], S[:, None, :], p)
+    ref = k.reference(lam[None, :, None], S[:, None, :], p)
+    hold, shift, palm, L = (k.PARAMS[n] for n in ("hold", "shift", "palm", "L_o"))
+    for i in range(len(S)):
+        for t in range(len(lam)):
+            for row, off in ((0, hold), (2, hold + shift)):
+                q = ref[i, t, row, :6]
+                pts = sk[i, t, row].reshape(-1, 3)
+                chain = [a for a, _ in skeleton(q)] + [skeleton(q)[-1][1]]
+                T = tool(q)
+                expect = chain + [T[:3, 3] + palm * T[:3, 2]] + [
+                    T[:3, 3] + (off + sign * L / 2) * T[:3, 2] for sign in (-1, 1)]
+                assert np.allclose(pts, np.array(expect), atol=1e-12)
+
+
+def test_the_spatial_plot_is_written(k, p, feasible, tmp_path):
+    from gen.planners.plot import plot_regrasp_spatial
+
+    ok, _ = feasible
+    out = tmp_path / "toss.png"
+    plot_regrasp_spatial(k, ok[0], p, out, "puma560_regrasp")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 20_000

@@ -224,3 +224,63 @@ def plot_regrasp(k, sigma, p, path, title, n_frames=14):
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def plot_regrasp_spatial(k, sigma, p, path, title, n_frames=12):
+    """Write a PNG of a spatial regrasp plan (kernels with ``skeleton``): a 3-D view of the arm
+    (skeleton and hand), the bar at ``n_frames`` instants over ``[0, t_g + t_s]`` (black: held,
+    red: in flight, blue: held at the new grasp) and the bar centre's flight, and beside it each
+    segment's sampled gap to the flying bar."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    P = dict(zip(k.PARAMS, p))
+    names = list(k.SIGMA)
+    t_r, t_f, t_s = (float(sigma[names.index(n)]) for n in ("t_r", "t_f", "t_s"))
+    fig = plt.figure(figsize=(13, 6))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    cmap = plt.get_cmap("viridis")
+    seen = []
+    for i, t in enumerate(np.linspace(0.0, t_r + t_f + t_s, n_frames)):
+        phase, lam = ((0, t / t_r) if t < t_r else (1, (t - t_r) / t_f) if t <= t_r + t_f
+                      else (2, (t - t_r - t_f) / t_s))
+        pts = k.skeleton(np.array([lam]), sigma, p)[phase].reshape(-1, 3)
+        seen.append(pts)
+        arm, bar = pts[:-2], pts[-2:]
+        color = cmap(i / max(1, n_frames - 1))
+        ax.plot(arm[:, 0], arm[:, 1], arm[:, 2], "-o", color=color, lw=2, ms=2, alpha=0.8,
+                label=f"t = {t:.2f} s" if i in (0, n_frames - 1) else None)
+        ax.plot(bar[:, 0], bar[:, 1], bar[:, 2], "-", color=("black", "crimson", "tab:blue")[phase], lw=3)
+    lam = np.linspace(0.0, 1.0, 60)
+    path_c = k.flight(lam[:, None], sigma, p)[:, :3]
+    ax.plot(path_c[:, 0], path_c[:, 1], path_c[:, 2], ":", color="crimson", lw=1, label="bar centre in flight")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title("arm, hand and bar (black: held, red: in flight, blue: held at the new grasp)", fontsize=9)
+    ax.legend(loc="upper left", fontsize=8)
+    every = np.vstack(seen)  # one scale on the three axes: a cube around everything drawn
+    mid, half = (every.max(0) + every.min(0)) / 2, (every.max(0) - every.min(0)).max() / 2
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.view_init(elev=15, azim=-60)
+    side = fig.add_subplot(1, 2, 2)
+    t, g = regrasp_clearance(k, sigma, p)
+    labels = [f"segment {j + 1}" for j in range(g.shape[1] - 1)] + ["hand"]
+    for j in range(g.shape[1]):
+        side.plot(t, 1e3 * g[:, j], lw=1.5, label=labels[j])
+    side.axhline(1e3 * P["clearance"], color="tab:red", ls="--", lw=1, label="required clearance")
+    side.set_xlabel("t [s] (release to catch)")
+    side.set_ylabel("sampled capsule gap to the bar [mm]")
+    side.set_ylim(bottom=0.0)
+    side.set_title(f"clearance in flight: least {1e3 * g.min():.1f} mm (sampled; kept ≥ clearance + h/2)",
+                   fontsize=9)
+    side.grid(alpha=0.3)
+    side.legend(loc="best", fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)

@@ -240,6 +240,8 @@ def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: s
     - ``release_state``/``catch_state(sigma, p)`` → (..., 18): q, q̇, wrist centre, its velocity
     - ``goal_time``, ``rest_time(sigma, p)`` → (..., 1); ``effort_density`` (..., 1);
       ``clearance(lam, sigma, p)`` → (..., n_seg): sampled gaps per segment during the flight
+    - ``skeleton(lam, sigma, p)`` → (..., 3, 3 (n_pts + 3)): per phase the skeleton's points, the
+      hand's tip and the bar's ends (for plots)
     """
     cs = spatial_regrasp_constraints(motion)
     lam = Argument("lam", (motion.lam,), "normalised phase time λ in [0, 1], last axis (1): t = λ t_r in "
@@ -265,6 +267,20 @@ def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: s
     R, C = motion.release, motion.catch
     bar = motion.bar
     xi = relative_state(motion, motion.phase_hands[1], bar["centre"], bar["vel"], bar["axis"])
+    sk_rows = []
+    for phase, hand in zip(motion.phases, motion.phase_hands):
+        if phase.name == "intercept":
+            centre, axis = bar["centre"], bar["axis"]
+        else:
+            off = bar["hold"] if phase.name == "release" else bar["hold"] + bar["shift"]
+            centre, axis = tuple(hand.w[i] + off * hand.a[i] for i in range(3)), hand.a
+        sub = dict(zip(motion.arm.q, hand.q))
+        row = [sympy.sympify(c).xreplace(sub) for pt in motion.chain for c in pt]
+        row += [hand.w[i] + lim["palm"] * hand.a[i] for i in range(3)]
+        for sign in (-1, 1):
+            row += [centre[i] + sign * bar["length"] / 2 * axis[i] for i in range(3)]
+        sk_rows.append(row)
+    n_pts = len(motion.chain)
     kernels = (
         kernel("psi", (lam, sigma, p), cs.psi, (n_c,), "psi",
                f"Constraint values Ψ(λ, σ), feasible where every entry is <= 0; entries in CONSTRAINTS order. "
@@ -299,6 +315,10 @@ def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: s
         kernel("clearance", (lam, sigma, p), gaps, (len(gaps),), "gap",
                "Sampled gap [m] between each segment's capsule (skeleton, then the hand) and the flying bar's at "
                f"t = t_r + λ t_f (min over the bar's samples minus both radii). Shape (..., {len(gaps)}).", gap_defs),
+        kernel("skeleton", (lam, sigma, p), [e for row in sk_rows for e in row], (3, 3 * (n_pts + 3)), "points",
+               f"Per phase (rows: release, intercept, stop) the arm's skeleton points (x, y, z) × {n_pts} (base to "
+               "wrist centre), the hand's tip (wrist centre + palm · a), and the bar's two ends, at the phase's "
+               f"λ. Shape (..., 3, {3 * (n_pts + 3)})."),
     )
     constants = {
         "SIGMA": motion.sigma_names(),
