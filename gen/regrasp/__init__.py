@@ -15,6 +15,11 @@ at the jaw centre (no slip); a stop phase brings arm and object to rest; each ph
 checked on its own λ ∈ [0, 1]. The physical constraints — capsule clearance between the
 flying object and the links (:mod:`gen.regrasp.geometry`), separation from the palm at the
 release, slip at the catch — are components of Ψ like the limits.
+
+A 6-axis arm with a spherical wrist (the PUMA 560 preset) has its own construction in 3-D
+(:mod:`gen.regrasp.spatial`, :mod:`gen.regrasp.wrist`, :mod:`gen.regrasp.spatial_constraints`):
+the bar held along the approach axis, no spin in flight, the wrist's angles at release and
+catch in closed form, the same kernel names.
 """
 
 from .constraints import (KERNEL_NAMES, ConstraintSet, catch_slip, inverse_dynamics, lambda_derivative,

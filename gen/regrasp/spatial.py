@@ -28,7 +28,9 @@ the axis along which the bar slides out of the jaws). With ``E = w_g − w_r + �
 along ``E`` (:meth:`SphericalWrist.point`), ``q6^r`` is sampled; at the catch ``q4^g … q6^g``
 are the ZYZ angles that give ``R(q^g) = R(q^r)`` (:meth:`SphericalWrist.euler`). Only ``atan2``
 and one ``√`` per wrist appear. The branch ``sin q5 > 0`` is taken; ``sin q5 ≥ wrist_margin``
-is a constraint at both ends (the joint-rate solve divides by ``sin q5``).
+is a constraint at both ends (the joint-rate solve divides by ``sin q5``). The ``atan2``s
+are continuous in σ except where an angle crosses ±π (q4, q6 of the catch): there Ψ jumps in σ
+(not in λ), which the box of an example keeps away from.
 
 **Joint rates** at release and catch from the twist ``(v, ω = 0)`` without a 6 × 6 inverse:
 the wrist centre's velocity depends on ``q̇1 … q̇3`` only, so ``J_v,123 q̇_123 = v`` and

@@ -12,6 +12,12 @@
                                            # interval is sampled, a number is fixed
       cost: time | effort                  # optional, default time
 
+A spatial arm instead (:func:`_read_spatial`): ``arm: {preset: puma560, gravity}`` with
+``task`` a :class:`SpatialRegraspTask` (6-joint vectors, ``hold``, ``shift``, ``bar_points``,
+``wrist_margin`` …), ``object`` a bar or cylinder, ``motion: {release_degree,
+intercept_degree}`` and σ from :func:`spatial_sigma_layout`; built by
+:mod:`gen.regrasp.spatial`.
+
 σ's layout follows from the arm and the motion options (:func:`sigma_layout`, the one
 definition the motion builds its symbols from), so the box must name exactly its entries.
 Every number is a constant (``reader.constant``: numbers, pi, E); errors name file:line and
@@ -97,7 +103,9 @@ class RegraspProblem:
     """The ``regrasp:`` section. ``links``: per link ``(length, mass, com, inertia, viscous)``; ``gravity``; ``task``;
     ``box``: ``(lower, upper)`` tuples in :attr:`sigma_names` order (``lower == upper``: the
     entry is fixed); ``cost``; ``motion``: the options of :func:`gen.regrasp.regrasp_motion`
-    (:data:`MOTION_DEFAULTS` where the spec is silent)."""
+    (:data:`MOTION_DEFAULTS` where the spec is silent). ``preset``: a spatial arm's name
+    (:data:`ARM_PRESETS`; then ``links`` is empty, ``task`` a :class:`SpatialRegraspTask` and
+    ``motion`` the options of :func:`gen.regrasp.spatial.spatial_regrasp_motion`)."""
 
     links: tuple[tuple[float, ...], ...]
     gravity: float
