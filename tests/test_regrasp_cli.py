@@ -51,7 +51,7 @@ def test_example_spec_reads_as_a_regrasp_spec():
     assert r.task.palm == 0.07 and r.task.clearance == 0.005 and r.task.slip_max == 0.02
     assert r.cost == "time"
     for other in sorted((ROOT / "examples").glob("*.yaml")):
-        if other != EXAMPLE:
+        if other != EXAMPLE and other.name != "puma560_regrasp.yaml":  # the spatial regrasp example
             assert load_spec(other).regrasp is None
 
 
