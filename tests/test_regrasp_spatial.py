@@ -423,3 +423,28 @@ def test_the_spatial_plot_is_written(k, p, feasible, tmp_path):
     out = tmp_path / "toss.png"
     plot_regrasp_spatial(k, ok[0], p, out, "puma560_regrasp")
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 20_000
+
+
+@pytest.mark.slow
+def test_numpy_and_casadi_agree_and_dpsi_is_casadi_ad(k, spec, p):
+    """Every kernel: numpy and CasADi agree; ∂Ψ/∂λ equals CasADi's algorithmic derivative of ψ."""
+    import casadi as ca
+
+    kc = load_kernels(FOLDER, "casadi")
+    S = draws(spec, 4, 9)
+    lam = np.random.default_rng(9).uniform(0, 1, 4)
+    lam_sx, sigma_sx, p_sx = ca.SX.sym("lam"), ca.SX.sym("sigma", S.shape[1]), ca.SX.sym("p", p.size)
+    jac = ca.Function("dpsi_ad", [lam_sx, sigma_sx, p_sx], [ca.jacobian(kc.psi(lam_sx, sigma_sx, p_sx), lam_sx)])
+    worst = 0.0
+    for i in range(len(S)):
+        for name in k.KERNELS:
+            f_np, f_ca = getattr(k, name), getattr(kc, name)
+            if f_ca.n_in() == 3:
+                a, b = f_np(lam[i:i + 1], S[i], p), f_ca(lam[i], S[i], p)
+            else:
+                a, b = f_np(S[i], p), f_ca(S[i], p)
+            b = np.array(b).reshape(a.shape)
+            worst = max(worst, np.max(np.abs(a - b) / np.maximum(1.0, np.abs(a))))
+        ad = np.array(jac(lam[i], S[i], p)).ravel()
+        worst = max(worst, np.max(np.abs(ad - k.dpsi_dlam(lam[i:i + 1], S[i], p)) / np.maximum(1.0, np.abs(ad))))
+    assert worst < 1e-9, worst
