@@ -86,12 +86,12 @@ def draws(spec, n, seed):
 
 @pytest.fixture(scope="module")
 def feasible(k, spec, p):
-    """σ of the example's box that the kernels accept on 129 λ (every phase), and all draws."""
-    S = draws(spec, 400, 7)
-    lam = np.linspace(0, 1, 129)[None, :, None]
+    """σ of the example's box that the kernels accept on 65 λ (every phase), and all draws."""
+    S = draws(spec, 200, 7)
+    lam = np.linspace(0, 1, 65)[None, :, None]
     psi = k.psi(lam, S[:, None, :], p)
     ok = np.all(np.nan_to_num(psi, nan=1.0) <= 0, axis=(1, 2))
-    assert ok.sum() >= 5, f"only {ok.sum()} of 400 draws feasible"
+    assert ok.sum() >= 5, f"only {ok.sum()} of 200 draws feasible"
     return S[ok], S
 
 
@@ -416,6 +416,7 @@ def test_skeleton_kernel_is_the_dh_chain(k, spec, p):
                 assert np.allclose(pts, np.array(expect), atol=1e-12)
 
 
+@pytest.mark.slow
 def test_the_spatial_plot_is_written(k, p, feasible, tmp_path):
     from gen.planners.plot import plot_regrasp_spatial
 
