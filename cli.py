@@ -504,9 +504,10 @@ def cmd_regrasp(args) -> int:
     sigma, t_r, t_g = plan.raw.sigma, plan.extra["t_r"], plan.extra["t_g"]
 
     def plot(path):
-        from gen.planners.plot import plot_regrasp
+        from gen.planners.plot import plot_regrasp, plot_regrasp_spatial
 
-        plot_regrasp(k, sigma, p, path, f"{spec.name}: t_r = {t_r:.3f} s, t_g = {t_g:.3f} s, "
+        draw = plot_regrasp_spatial if hasattr(k, "skeleton") else plot_regrasp  # a spatial arm: 3-D view
+        draw(k, sigma, p, path, f"{spec.name}: t_r = {t_r:.3f} s, t_g = {t_g:.3f} s, "
                      f"at rest at {plan.extra['t_rest']:.3f} s")
 
     return _finish(args, plan, plot)
