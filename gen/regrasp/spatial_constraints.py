@@ -36,9 +36,10 @@ from __future__ import annotations
 
 import sympy
 
-from ..ir import AUXILIARY, Argument, Kernel, KernelModule, ModuleMetadata, column, parameter_argument
+from ..ir import (AUXILIARY, Argument, Kernel, KernelModule, ModuleMetadata, column, parameter_argument,
+                  prune_definitions)
 from ..symbols import symbol
-from .constraints import EPS_SPEED2, ConstraintSet, lambda_derivative, limit_constraints, prune, shared_pieces
+from .constraints import EPS_SPEED2, ConstraintSet, lambda_derivative, limit_constraints, shared_pieces
 from .geometry import point_segment_distance2
 from .motion import PHASES
 from .spatial import SpatialRegraspMotion, _cross, _dot
@@ -206,7 +207,7 @@ def spatial_regrasp_constraints(motion: SpatialRegraspMotion):
     chain, reduced = shared_pieces([(None, e) for _, e in items], "psi_part")
     definitions = tuple(definitions) + chain
     psi = tuple(e for _, e in reduced)
-    dd, dpsi = lambda_derivative(psi, prune(definitions, psi), motion.lam)
+    dd, dpsi = lambda_derivative(psi, prune_definitions(definitions, psi), motion.lam)
     return ConstraintSet(names, psi, dpsi, definitions, dd, motion.lam, tuple(torques))
 
 
@@ -256,7 +257,7 @@ def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: s
 
     def kernel(kname, args, entries, shape, output_name, doc, extra_defs=()):
         entries = list(entries)
-        used = prune(tuple(defs) + tuple(extra_defs), entries, free)
+        used = prune_definitions(tuple(defs) + tuple(extra_defs), entries, free)
         matrix = column(entries) if len(shape) == 1 else sympy.Matrix(shape[0], shape[1], entries)
         return Kernel(kname, args, matrix, shape, output_name, doc, definitions=used)
 
