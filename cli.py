@@ -646,6 +646,8 @@ def regularisation(text):
 
 
 def cmd_explore(args) -> int:
+    import tempfile
+
     from gen.emit.write import atomic_path, same_file
     from gen.reconstruct import data
     from gen.reconstruct.explore import explore
@@ -659,24 +661,45 @@ def cmd_explore(args) -> int:
         print(f"nhgen: {args.spec}: explore needs a radial_harmonics object and one plane finger "
               "(like examples/harmonic_on_plane.yaml)", file=sys.stderr)
         return EXIT_BAD_INPUT
-    _, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
-    try:
-        arrays, header = explore(k, args.steps, args.noise, args.seed, dt=args.dt, progress=_progress(args.quiet))
-    except ValueError as err:
-        print(f"nhgen: {err}", file=sys.stderr)
+    if args.steps < 2 * args.runs:
+        print(f"nhgen: --steps {args.steps} is fewer than 2 samples for each of the {args.runs} runs", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except RuntimeError as err:
-        print(f"nhgen: {err}", file=sys.stderr)
-        return EXIT_FAILED
+    _, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
     shape = spec.object.shape
-    header.update({"spec": str(args.spec), "object": {
-        "surface": "radial_harmonics", "normalization": shape.get("normalization", "orthonormal"),
-        "scale": float(shape.get("scale", 1)),
-        "coefficients": [[int(l), int(s), float(f)] for l, s, f in shape["coefficients"]]}})
+    true_object = {"surface": "radial_harmonics", "normalization": shape.get("normalization", "orthonormal"),
+                   "scale": float(shape.get("scale", 1)),
+                   "coefficients": [[int(l), int(s), float(f)] for l, s, f in shape["coefficients"]]}
+    with tempfile.TemporaryDirectory(prefix="nhgen-explore-") as work:
+        regrasps = []
+        for j, (axis, angle) in enumerate(REGRASP_TURNS[:args.runs - 1], start=2):
+            from gen.reconstruct.rotate import axis_rotation, turned_kernels
+
+            Q = axis_rotation(axis, angle)
+            if not args.quiet:
+                print(f"run {j}: generating the kernels of the object turned {angle:g} deg about its body "
+                      f"{axis} axis (numpy, in a temporary folder)", file=sys.stderr)
+            regrasps.append((Q, turned_kernels(true_object, Q, f"{spec.name}_turn{j}", work, _progress(args.quiet))))
+        try:
+            arrays, header = explore(k, args.steps, args.noise, args.seed, dt=args.dt, progress=_progress(args.quiet),
+                                     regrasps=regrasps)
+        except ValueError as err:
+            print(f"nhgen: {err}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        except RuntimeError as err:
+            print(f"nhgen: {err}", file=sys.stderr)
+            return EXIT_FAILED
+    header.update({"spec": str(args.spec), "object": true_object})
     with atomic_path(args.out) as tmp:
         data.save(tmp, arrays, header)
-    print(f"{args.steps} samples over {arrays['t'][-1]:g} s, noise sigma {args.noise:g}; written to {args.out}")
+    runs = "" if args.runs == 1 else f" in {args.runs} runs ({', '.join(str(r['stop'] - r['start']) for r in header['runs'])} samples)"
+    print(f"{args.steps} samples over {arrays['t'][-1]:g} s{runs}, noise sigma {args.noise:g}; written to {args.out}")
     return EXIT_OK
+
+
+# the known turn of each further grasp (run 2, run 3): about the body axis, in degrees. Run 2
+# puts the first chart's poles (the body z axis) on its equator; run 3 the body y axis, the
+# poles of run 2's chart, on its own equator (its poles are the body x axis).
+REGRASP_TURNS = (("x", 90.0), ("y", 90.0))
 
 
 def spec_name(text) -> str:
@@ -1078,14 +1101,22 @@ def build_parser() -> argparse.ArgumentParser:
                                     "at rest, along random smooth (sums of sinusoids) relative angular velocities, "
                                     "by integrating the generated kernels; add seeded Gaussian noise to the measured "
                                     "contact points and finger poses; write an exploration .npz (README, Exploring "
-                                    "and reconstructing).",
+                                    "and reconstructing). With --runs 2 or 3 the object is released and grasped "
+                                    "again turned by a known rotation between runs (the turned object's kernels are "
+                                    "generated in a temporary folder, ~10 s each), so the data cover the whole sphere.",
                         epilog="examples:\n"
-                               "  nhgen explore examples/harmonic_on_plane.yaml --steps 40000 --dt 0.001 --noise 0.003 --seed 1 --out data.npz")
+                               "  nhgen explore examples/harmonic_on_plane.yaml --steps 40000 --dt 0.001 --noise 0.003 --seed 1 --out data.npz\n"
+                               "  nhgen explore examples/harmonic_on_plane.yaml --runs 2 --steps 40000 --dt 0.001 --noise 0.003 --seed 1 --out data.npz")
     ex.add_argument("spec", metavar="SPEC")
     ex.add_argument("--steps", type=positive_int, default=40000, help="samples K (default 40000)")
     ex.add_argument("--dt", type=horizon, default=0.001, help=f"sample interval, >= {MIN_T:g} (default 0.001)")
     ex.add_argument("--noise", type=noise_level, default=0.0, help="noise sigma in length units, >= 0 (default 0)")
     ex.add_argument("--seed", type=seed, default=0, help="seed >= 0 (default 0)")
+    ex.add_argument("--runs", type=int, choices=range(1, len(REGRASP_TURNS) + 2), default=1, metavar="R",
+                    help="grasps of the object, 1, 2 or 3 (default 1): between runs the gripper releases it and "
+                         "grasps it again turned 90 deg about its body x axis (run 2), then y (run 3), so the "
+                         "data reach the caps the first chart's poles keep the rolling from; the --steps are "
+                         "shared by the runs")
     ex.add_argument("--out", default="exploration.npz", metavar="FILE", type=output_file,
                     help="exploration file (default exploration.npz)")
     ex.set_defaults(func=cmd_explore)

@@ -12,6 +12,11 @@ relative to the object, in the finger's frame, which for a plane is the finger's
 Between samples ω is taken at the interval midpoint (R advanced by the exact exponential),
 and o by Heun's rule: both second order in the sample interval. Each contact point is then
 mapped into the body frame, ``b = Rᵀ (c₁ − o)``, and to the radial chart's (u, v, ρ).
+
+A file of several runs (the object released and grasped again between them; :mod:`.data`)
+is dead-reckoned run by run, each from its own initial pose — the pose of the common body
+frame — never across a regrasp, so all points land in that one frame and the fit sees
+their union.
 """
 
 from __future__ import annotations
@@ -34,15 +39,12 @@ class BodyPoints:
     drift: dict | None = None  # against the simulation's truth, when the file records it
 
 
-def dead_reckon(arrays: dict, header: dict) -> BodyPoints:
-    t, c = arrays["t"], arrays["contact_world"]
-    Rf, pf, twist = arrays["finger_R"], arrays["finger_p"], arrays["finger_twist"]
-    omega = twist[:, 3:] - np.einsum("bij,bj->bi", Rf, arrays["omega_rel"])
-    cdot = twist[:, :3] + np.cross(twist[:, 3:], c - pf)
+def _integrate(t, c, omega, cdot, R0, p0):
+    """``(R, o)`` (K, 3, 3), (K, 3) of one run from its initial pose (R0, p0): the module's rules."""
     K = len(t)
     R = np.empty((K, 3, 3))
     o = np.empty((K, 3))
-    R[0], o[0] = header["initial_object_pose"]["R"], header["initial_object_pose"]["p"]
+    R[0], o[0] = R0, p0
     dt = np.diff(t)
     steps = expm_so3(0.5 * (omega[1:] + omega[:-1]) * dt[:, None])
     for i in range(K - 1):
@@ -51,6 +53,28 @@ def dead_reckon(arrays: dict, header: dict) -> BodyPoints:
         guess = o[i] + dt[i] * k1
         k2 = cdot[i + 1] + np.cross(omega[i + 1], guess - c[i + 1])
         o[i + 1] = o[i] + 0.5 * dt[i] * (k1 + k2)
+    return R, o
+
+
+def runs_of(header, count) -> list:
+    """``[(slice, R0, p0)]`` of the header's runs (one run from ``initial_object_pose`` when the
+    header has no ``runs``, as a version-1 file)."""
+    runs = header.get("runs") or [{"start": 0, "stop": count, "initial_object_pose": header["initial_object_pose"]}]
+    return [(slice(r["start"], r["stop"]), np.asarray(r["initial_object_pose"]["R"], float),
+             np.asarray(r["initial_object_pose"]["p"], float)) for r in runs]
+
+
+def dead_reckon(arrays: dict, header: dict) -> BodyPoints:
+    """Body-frame points of every sample, each run reckoned from its own initial pose."""
+    t, c = arrays["t"], arrays["contact_world"]
+    Rf, pf, twist = arrays["finger_R"], arrays["finger_p"], arrays["finger_twist"]
+    omega = twist[:, 3:] - np.einsum("bij,bj->bi", Rf, arrays["omega_rel"])
+    cdot = twist[:, :3] + np.cross(twist[:, 3:], c - pf)
+    K = len(t)
+    R = np.empty((K, 3, 3))
+    o = np.empty((K, 3))
+    for rows, R0, p0 in runs_of(header, K):
+        R[rows], o[rows] = _integrate(t[rows], c[rows], omega[rows], cdot[rows], R0, p0)
     points = np.einsum("bji,bj->bi", R, c - o)
     u, v, rho = spherical(points)
     drift = None
