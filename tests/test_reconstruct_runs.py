@@ -168,3 +168,36 @@ def test_explore_refuses_bad_runs(tmp_path, argv, message):
     assert result.returncode == 2, result.stderr
     assert message in result.stderr and "Traceback" not in result.stderr
     assert not (tmp_path / "d.npz").exists()
+
+
+@pytest.fixture(scope="module")
+def turned(tmp_path_factory):
+    """The seed's object turned 90° about its body x axis (the CLI's run 2), generated (~10 s)."""
+    from gen.reconstruct.rotate import turned_kernels
+
+    Q = axis_rotation("x", 90)
+    return Q, turned_kernels(SHAPE, Q, "turned_x", tmp_path_factory.mktemp("turned"))
+
+
+def test_turned_spec_reads_back_the_turned_coefficients(turned):
+    """The generated spec holds the closed-form coefficients of the quarter turn (above), and its
+    kernels' surface is the original body's in the turned direction."""
+    Q, k = turned
+    x = np.column_stack([np.zeros((50, 2)), np.random.default_rng(8).uniform(-1.2, 1.2, (50, 2)), np.zeros(50)])
+    b = k.position_object(x)  # points of the turned body in its own frame
+    original = b @ Q  # rows Qᵀ b: back in the common frame
+    d = original / np.linalg.norm(original, axis=1)[:, None]
+    assert np.max(np.abs(np.linalg.norm(original, axis=1) - radius(TRUE, *_chart(d)))) < 1e-12
+
+
+@pytest.mark.slow
+def test_two_run_dead_reckoning_matches_the_truth_without_noise(kernels, turned):
+    """Noise-free, two runs (the second grasp turned 90° about x): every dead-reckoned point is
+    within 1e-5 of the simulation's body-frame truth, in the common frame, and on the body."""
+    from gen.reconstruct.explore import explore
+    from gen.reconstruct.reckon import dead_reckon
+
+    arrays, header = explore(kernels, 10000, 0.0, 2, dt=0.001, regrasps=[turned])
+    points = dead_reckon(arrays, header)
+    assert points.drift["orientation_rad_max"] < 1e-5
+    _check_on_the_body(points.points, arrays["true_contact_body"], 1e-5)
