@@ -205,42 +205,73 @@ def test_dead_reckoned_points_match_truth_without_noise(kernels):
     assert points.drift["orientation_rad_max"] < 1e-5
 
 
-def _touched_cells_rms(u, v, fn, bands=12, sectors=24, n=200_000, seed=11):
-    """RMS of fn over the equal-area cells (bands of equal Δ sin v × sectors in u) that hold
-    data points (u, v), by uniform Monte Carlo over the sphere restricted to those cells."""
-    def cell(uu, vv):
-        b = np.clip(((np.sin(vv) + 1) / 2 * bands).astype(int), 0, bands - 1)
-        s = np.clip((np.mod(uu + np.pi, 2 * np.pi) / (2 * np.pi) * sectors).astype(int), 0, sectors - 1)
-        return b * sectors + s
-    touched = np.zeros(bands * sectors, bool)
-    touched[cell(u, v)] = True
-    uq, vq = _sphere_points(n, seed=seed)
-    keep = touched[cell(uq, vq)]
-    return float(np.sqrt(np.mean(fn(uq[keep], vq[keep]) ** 2))), float(touched.mean())
+def _fibonacci(n):
+    """n nearly equally spaced unit directions (the Fibonacci lattice), (n, 3)."""
+    i = np.arange(n) + 0.5
+    z = 1 - 2 * i / n
+    phi = np.pi * (1 + math.sqrt(5)) * i
+    r = np.sqrt(1 - z * z)
+    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+
+
+def _cap_coverage(points, cap_deg=72.0, near_deg=5.0, n=20000):
+    """Coverage of the polar caps |v| > cap_deg of the body frame by the data: over the
+    Fibonacci directions in the caps, the share within near_deg of a data point's direction
+    and the largest angle to the nearest one (the radius of the largest empty spherical cap
+    centred there), by a k-d tree on the unit directions (chord 2 sin(angle/2))."""
+    from scipy.spatial import cKDTree
+
+    grid = _fibonacci(n)
+    grid = grid[np.abs(grid[:, 2]) > math.sin(math.radians(cap_deg))]
+    chord, _ = cKDTree(points / np.linalg.norm(points, axis=1)[:, None]).query(grid)
+    angle = np.degrees(2 * np.arcsin(chord / 2))
+    return float(np.mean(angle < near_deg)), float(angle.max())
+
+
+@pytest.fixture(scope="module")
+def turned_x(tmp_path_factory):
+    """The seed's object turned 90° about its body x axis (nhgen explore's run 2), generated."""
+    from gen.reconstruct.rotate import axis_rotation, turned_kernels
+
+    Q = axis_rotation("x", 90)
+    shape = {"coefficients": [(l, s, f) for (l, s), f in TRUE.items()]}
+    return Q, turned_kernels(shape, Q, "turned_x", tmp_path_factory.mktemp("turned"))
 
 
 @pytest.mark.slow
-def test_exploration_of_the_papers_object_one_percent_noise(kernels):
+def test_exploration_of_the_papers_object_one_percent_noise(kernels, turned_x):
     """Seed 000 Fig. 4's λ ordering on the seed's object (f_00 = 1, f_10 = 0.4, f_20 = 0.1),
-    explored with σ = 0.003 = 1 % of its mean radius (≈ 0.3): 40 000 samples, 40 s of rolling.
+    explored with σ = 0.003 = 1 % of its mean radius (≈ 0.3) in two grasps (the second turned
+    90° about the body x axis, so the first chart's poles lie on its equator): 60 000 samples,
+    30 s of rolling each.
 
-    N = 9, λ = 0.002: every coefficient within 0.01 of the truth and the RMS radial error, over
-    the part of the sphere the exploration touched, no larger than the noise. (The rolling never
-    reaches the caps |v| > 72°, ~5 % of the sphere; there the surface is extrapolated, and over the
-    whole sphere the error is 0.0038.) λ = 0.05 over-rounds measurably: on uniform coverage it
-    would shrink f_10 by 9 % and f_20 by 23 % (1/(1 + λ l(l+1))), an RMS error of 0.012; on this
-    coverage both coefficients lose more than the 0.01 tolerance and the error is several times
-    λ = 0.002's and above the noise. GCV's λ meets the first point too."""
-    _, points = _reckon(kernels, 40000, 0.003, 1, 0.001)
+    One grasp never reaches the caps |v| > 72° (the chart's poles push it back): the caps are
+    then extrapolated. Two grasps cover them: the share of the caps' Fibonacci directions within
+    5° of a data point and the largest empty cap centred in them, against the first grasp alone.
+    N = 9, λ = 0.002: every coefficient within 0.01 of the truth and the RMS radial error over
+    the whole sphere (a quadrature exact for the band-limited error) no larger than the noise;
+    GCV's λ meets both too. λ = 0.05 over-rounds measurably: on uniform coverage it would shrink
+    f_10 by 9 % and f_20 by 23 % (1/(1 + λ l(l+1))), an RMS error of 0.012; here both
+    coefficients lose more than the 0.01 tolerance and the error is several times λ = 0.002's
+    and above the noise."""
+    from gen.reconstruct.explore import explore
+    from gen.reconstruct.reckon import dead_reckon
+
+    arrays, header = explore(kernels, 60000, 0.003, 1, dt=0.001, regrasps=[turned_x])
+    points = dead_reckon(arrays, header)
+    first = slice(*(header["runs"][0][key] for key in ("start", "stop")))
+    one_share, one_gap = _cap_coverage(points.points[first])
+    two_share, two_gap = _cap_coverage(points.points)
+    assert one_share < 0.5 and one_gap > 15, (one_share, one_gap)
+    assert two_share > 0.9 and two_gap < 10, (two_share, two_gap)
     sigma = 0.003
     results = {}
     for lam in ("gcv", 0.002, 0.05):
         F = fit(points.u, points.v, points.rho, 9, lam)
         coefficients = F.as_dict()
         worst = max(abs(f - TRUE.get(ls, 0.0)) for ls, f in coefficients.items())
-        rms, touched = _touched_cells_rms(points.u, points.v, lambda U, V: F.radius(U, V) - radius(TRUE, U, V))
+        rms = _sphere_rms(lambda U, V: F.radius(U, V) - radius(TRUE, U, V))
         results[lam] = (worst, rms, coefficients)
-    assert touched > 0.8
     for lam in ("gcv", 0.002):
         assert results[lam][0] < 0.01 and results[lam][1] <= sigma, (lam, results[lam][:2])
     heavy = results[0.05][2]
