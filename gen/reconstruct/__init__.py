@@ -4,7 +4,9 @@ Run-time code only — numpy/scipy, no sympy (like :mod:`gen.planners`):
 
 - :mod:`.harmonics` — nhgen's real spherical harmonics (§2.4) evaluated in numpy;
 - :mod:`.data` — the ``.npz`` exploration file format (measured arrays, optional truth);
-- :mod:`.explore` — simulated exploration on the generated kernels;
+- :mod:`.explore` — simulated exploration on the generated kernels, in one or more grasps;
+- :mod:`.rotate` — a turned body's harmonic coefficients (exact), and the turned object's
+  spec and kernels for a regrasp run (that generation, the simulator's, imports sympy);
 - :mod:`.reckon` — dead reckoning of the object's pose, body-frame points, (u, v, ρ);
 - :mod:`.fit` — the regularised least-squares fit (stacked lstsq; λ by GCV);
 - :mod:`.spec` — the fitted object as a ``radial_harmonics`` spec; :mod:`.plot` — Fig. 4.
