@@ -201,3 +201,31 @@ def test_two_run_dead_reckoning_matches_the_truth_without_noise(kernels, turned)
     points = dead_reckon(arrays, header)
     assert points.drift["orientation_rad_max"] < 1e-5
     _check_on_the_body(points.points, arrays["true_contact_body"], 1e-5)
+
+
+@pytest.mark.slow
+def test_explore_runs_two_writes_two_runs_that_reconstruct(tmp_path):
+    """`nhgen explore --runs 2`: the turned object's kernels are generated in a temporary folder
+    (nothing is left beside the data file), the header records both runs with the second's turn,
+    and `nhgen reconstruct` dead-reckons them onto the body (drift printed ≤ 1e-5 noise-free)."""
+    from conftest import run_cli
+
+    from gen.reconstruct import data
+
+    result = run_cli("explore", ROOT / "examples" / "harmonic_on_plane.yaml", "-o", ROOT / "generated",
+                     "--runs", "2", "--steps", "1001", "--dt", "0.001", "--seed", "3", "--out", tmp_path / "d.npz",
+                     cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "in 2 runs (501, 500 samples)" in result.stdout
+    assert [p.name for p in tmp_path.iterdir()] == ["d.npz"]
+    arrays, header = data.load(tmp_path / "d.npz")
+    assert header["version"] == 2 and [(r["start"], r["stop"]) for r in header["runs"]] == [(0, 501), (501, 1001)]
+    assert np.array_equal(header["runs"][1]["turn"], axis_rotation("x", 90))
+    from gen.reconstruct.reckon import dead_reckon
+
+    points = dead_reckon(arrays, header)
+    _check_on_the_body(points.points, arrays["true_contact_body"], 1e-5)
+    result = run_cli("reconstruct", tmp_path / "d.npz", "--degree", "2", "--lambda", "0", "--out", tmp_path / "o.yaml",
+                     cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "spec written to" in result.stdout
