@@ -179,6 +179,7 @@ def turned(tmp_path_factory):
     return Q, turned_kernels(SHAPE, Q, "turned_x", tmp_path_factory.mktemp("turned"))
 
 
+@pytest.mark.slow  # the fixture generates the turned object (~10 s)
 def test_turned_spec_reads_back_the_turned_coefficients(turned):
     """The generated spec holds the closed-form coefficients of the quarter turn (above), and its
     kernels' surface is the original body's in the turned direction."""
