@@ -70,7 +70,7 @@ def regrasp_kernel_module(spec, progress=None, force=False):
 
     say = progress or (lambda message: None)
     r = spec.regrasp
-    if r.preset is not None:
+    if r.spatial:
         return _spatial_regrasp_module(spec, say)
     say(f"deriving the dynamics of a planar {len(r.links)}-R arm")
     arm = planar_arm([Link(*link) for link in r.links], gravity=r.gravity)
@@ -83,21 +83,55 @@ def regrasp_kernel_module(spec, progress=None, force=False):
 
 
 def _spatial_regrasp_module(spec, say):
-    """The regrasp kernels of a spatial preset arm (gen.regrasp.spatial)."""
+    """The regrasp kernels of a spatial arm, a preset or the spec's DH rows (gen.regrasp.spatial)."""
     from .dynamics import presets
     from .regrasp.spatial import dh_chain_points, spatial_regrasp_motion
     from .regrasp.spatial_constraints import spatial_regrasp_module
 
     r = spec.regrasp
-    say(f"deriving the dynamics of the {r.preset} preset")
-    arm = getattr(presets, r.preset)(gravity=r.gravity)
-    rows, _ = getattr(presets, f"{r.preset}_rows")()
+    if r.preset is not None:
+        say(f"deriving the dynamics of the {r.preset} preset")
+        arm = getattr(presets, r.preset)(gravity=r.gravity)
+        rows, _ = getattr(presets, f"{r.preset}_rows")()
+    else:
+        say("deriving the dynamics of the spec's 6-axis DH arm")
+        rows, arm = _dh_spec_arm(spec)
     say("building the spatial regrasp motion and its constraints")
     motion = spatial_regrasp_motion(arm, r.task, dh_chain_points(rows, arm), **r.options)
     try:
         return spatial_regrasp_module(spec.name, motion, spec_hash(spec.source_text), spec.description or None), ()
     except NameClash as clash:
         raise _located_clash(spec, clash) from None
+
+
+def _dh_spec_arm(spec):
+    """``(rows, arm)``: the :class:`gen.dynamics.DH` rows and :func:`gen.dynamics.dh_arm` of a
+    spec's ``arm: {dh: [...]}``, as :func:`gen.dynamics.presets.puma560_rows` makes them: a
+    non-zero length or COM coordinate is a parameter, a zero one the arm's structure (an exact
+    0); masses and inertias are parameters; α is the spec's exact constant. An arm without the
+    spherical wrist the construction needs (:func:`gen.regrasp.wrist.spherical_wrist`) is a
+    SpecError at ``regrasp.arm.dh``."""
+    import sympy
+
+    from .dynamics import DH, SpatialLink, dh_arm
+    from .regrasp.wrist import spherical_wrist
+
+    r = spec.regrasp
+
+    def length(x):
+        return float(x) if x != 0 else sympy.S(0)
+
+    rows = [DH(a=length(row.a), alpha=row.alpha, d=length(row.d), com=tuple(length(c) for c in row.com))
+            for row in r.dh]
+    links = [SpatialLink(float(row.mass), tuple(float(x) for x in row.inertia)) for row in r.dh]
+    arm = dh_arm(rows, links, gravity=r.gravity, name=spec.name)
+    try:
+        spherical_wrist(arm)
+    except ValueError as err:
+        raise spec.error(("regrasp", "arm", "dh"), "six DH rows whose joints 4-6 form a spherical wrist with the "
+                         "tool origin at the wrist centre (as the PUMA 560's)", str(err),
+                         "write the angles alpha exactly (pi/2, not 1.5708)") from None
+    return rows, arm
 
 
 def build_module(spec, progress=None, force=False):

@@ -12,7 +12,9 @@
                                            # interval is sampled, a number is fixed
       cost: time | effort                  # optional, default time
 
-A spatial arm instead (:func:`_read_spatial`): ``arm: {preset: puma560, gravity}`` with
+A spatial arm instead (:func:`_read_spatial`): ``arm: {preset: puma560, gravity}``, or six
+standard DH rows ``arm: {dh: [{a, alpha, d, com: [x, y, z], mass, inertia: [Ixx, Iyy, Izz]},
+×6], gravity}`` (:class:`DHRow`; its spherical wrist is checked when the kernels are built), with
 ``task`` a :class:`SpatialRegraspTask` (6-joint vectors, ``hold``, ``shift``, ``bar_points``,
 ``wrist_margin`` …), ``object`` a bar or cylinder, ``motion: {release_degree,
 intercept_degree}`` and σ from :func:`spatial_sigma_layout`; built by
@@ -104,8 +106,9 @@ class RegraspProblem:
     ``box``: ``(lower, upper)`` tuples in :attr:`sigma_names` order (``lower == upper``: the
     entry is fixed); ``cost``; ``motion``: the options of :func:`gen.regrasp.regrasp_motion`
     (:data:`MOTION_DEFAULTS` where the spec is silent). ``preset``: a spatial arm's name
-    (:data:`ARM_PRESETS`; then ``links`` is empty, ``task`` a :class:`SpatialRegraspTask` and
-    ``motion`` the options of :func:`gen.regrasp.spatial.spatial_regrasp_motion`)."""
+    (:data:`ARM_PRESETS`), or ``dh``: a spatial arm's six :class:`DHRow` (one of the two; then
+    ``links`` is empty, ``task`` a :class:`SpatialRegraspTask` and ``motion`` the options of
+    :func:`gen.regrasp.spatial.spatial_regrasp_motion`)."""
 
     links: tuple[tuple[float, ...], ...]
     gravity: float
@@ -115,17 +118,23 @@ class RegraspProblem:
     line: int | None
     motion: dict = None
     preset: str | None = None  # a spatial arm (ARM_PRESETS): task is a SpatialRegraspTask, links = ()
+    dh: tuple | None = None  # or a spatial arm from the spec's DH rows (DHRow, ×6), links = ()
+
+    @property
+    def spatial(self) -> bool:
+        """A 6-axis spatial arm (a preset or DH rows), not a planar one."""
+        return self.preset is not None or self.dh is not None
 
     @property
     def options(self) -> dict:
-        if self.preset is not None:
+        if self.spatial:
             return {**SPATIAL_MOTION_DEFAULTS, **(self.motion or {})}
         return {**MOTION_DEFAULTS, **(self.motion or {})}
 
     @property
     def sigma_names(self) -> tuple[str, ...]:
         o = self.options
-        if self.preset is not None:
+        if self.spatial:
             return spatial_sigma_layout(o["release_degree"], o["intercept_degree"])
         return sigma_layout(len(self.links), o["release_degree"], o["intercept_degree"], o["release_orientation"])
 
@@ -158,7 +167,7 @@ def read_regrasp_spec(reader, data: dict, text: str) -> RegraspSpec:
 def read_regrasp(reader, value, path=("regrasp",)) -> RegraspProblem:
     body = reader.mapping(value, path, "a mapping with arm, task and box")
     reader.check_keys(body, path, ("arm", "box"), ("task", "object", "motion", "cost"), "regrasp")
-    if isinstance(body["arm"], dict) and "preset" in body["arm"]:
+    if isinstance(body["arm"], dict) and ("preset" in body["arm"] or "dh" in body["arm"]):
         return _read_spatial(reader, body, path)
     links, gravity = _read_arm(reader, body["arm"], path + ("arm",))
     task = _read_task(reader, body.get("task", {}), path + ("task",), len(links))
@@ -197,7 +206,7 @@ def _read_motion(reader, value, path) -> dict:
 
 def _read_arm(reader, value, path):
     arm = reader.mapping(value, path, "a mapping with links (and optionally gravity), or {preset: "
-                         + ", ".join(ARM_PRESETS) + "}")
+                         + ", ".join(ARM_PRESETS) + "}, or {dh: [six DH rows]}")
     reader.check_keys(arm, path, ("links",), ("gravity",), "regrasp.arm (a planar arm's links, or a preset)")
     where = path + ("links",)
     items = reader.sequence(arm["links"], where, f"a list of 3 to {MAX_JOINTS} links (a planar n-R arm)")
@@ -340,12 +349,68 @@ _SPATIAL_POSITIVE = ("tau_max", "qd_max", "tol_release", "tol_catch", "clearance
                      "slip_max", "wrist_margin", "hold")
 
 
+@dataclass(frozen=True)
+class DHRow:
+    """One row of a spatial arm from the spec (``arm: {dh: [...]}``), the data of
+    :class:`gen.dynamics.DH` and :class:`gen.dynamics.SpatialLink` (as in
+    :mod:`gen.dynamics.presets`): standard DH ``T_i = Rz(q_i) Tz(d) Tx(a) Rx(α)``, lengths in
+    m, ``alpha`` [rad] the exact constant the spec wrote (``pi/2`` stays π/2); ``com`` (3) the
+    link's centre of mass in frame i [m]; ``mass`` [kg]; ``inertia`` (Ixx, Iyy, Izz) [kg m²]
+    about the COM in frame i's axes."""
+
+    a: float
+    alpha: object  # a sympy constant
+    d: float
+    com: tuple
+    mass: float
+    inertia: tuple
+
+
+DH_KEYS = ("a", "alpha", "d", "com", "mass", "inertia")
+
+
+def _read_dh(reader, value, path) -> tuple[DHRow, ...]:
+    """``dh: [{a, alpha, d, com, mass, inertia}, ×6]`` (every key required)."""
+    expected = (f"a list of {SPATIAL_JOINTS} DH rows {{a, alpha, d, com: [x, y, z], mass, inertia: "
+                "[Ixx, Iyy, Izz]}} (a 6-axis arm with a spherical wrist)")
+    items = reader.sequence(value, path, expected)
+    if len(items) != SPATIAL_JOINTS:
+        raise reader.error(path, expected, f"{len(items)} rows")
+    rows = []
+    for i, item in enumerate(items):
+        at = path + (i,)
+        row = reader.mapping(item, at, "a DH row {a, alpha, d, com: [x, y, z], mass, inertia: [Ixx, Iyy, Izz]}")
+        reader.check_keys(row, at, DH_KEYS, (), "a DH row of regrasp.arm.dh")
+        com = tuple(constant_number(reader, x, at + ("com", j)) for j, x in enumerate(
+            reader.sequence(row["com"], at + ("com",), "a list of 3 numbers: the COM (x, y, z) in frame i [m]", 3)))
+        inertia = []
+        for j, x in enumerate(reader.sequence(row["inertia"], at + ("inertia",),
+                                              "a list of 3 numbers: Ixx, Iyy, Izz about the COM [kg m^2]", 3)):
+            inertia.append(_non_negative(reader, x, at + ("inertia", j), "a principal inertia"))
+        alpha = reader.constant(row["alpha"], at + ("alpha",))
+        rows.append(DHRow(a=constant_number(reader, row["a"], at + ("a",)), alpha=alpha,
+                          d=constant_number(reader, row["d"], at + ("d",)), com=com,
+                          mass=_non_negative(reader, row["mass"], at + ("mass",), "a link mass"),
+                          inertia=tuple(inertia)))
+    return tuple(rows)
+
+
+def _non_negative(reader, value, path, what) -> float:
+    x = constant_number(reader, value, path)
+    if not x >= 0:
+        raise reader.error(path, f"{what} >= 0", f"{x:g}")
+    return x
+
+
 def _read_spatial(reader, body, path) -> RegraspProblem:
-    """``regrasp: {arm: {preset, gravity}, task, object, motion, box, cost}`` for a spatial arm."""
+    """``regrasp: {arm: {preset | dh, gravity}, task, object, motion, box, cost}`` for a spatial arm."""
     at = path + ("arm",)
     arm = body["arm"]
-    reader.check_keys(arm, at, ("preset",), ("gravity",), "regrasp.arm (a spatial preset)")
-    preset = reader.choice(arm["preset"], at + ("preset",), ARM_PRESETS)
+    reader.check_keys(arm, at, (), ("preset", "dh", "gravity"), "regrasp.arm (a spatial preset or DH rows)")
+    if ("preset" in arm) == ("dh" in arm):
+        raise reader.error(at, "either preset or dh (a spatial arm is one of the two)", "both")
+    preset = reader.choice(arm["preset"], at + ("preset",), ARM_PRESETS) if "preset" in arm else None
+    dh = _read_dh(reader, arm["dh"], at + ("dh",)) if "dh" in arm else None
     gravity = positive_number(reader, arm.get("gravity", 9.81), at + ("gravity",), "gravity")
     task = _read_spatial_task(reader, body.get("task", {}), path + ("task",))
     if "object" in body:
@@ -368,7 +433,7 @@ def _read_spatial(reader, body, path) -> RegraspProblem:
     o = {**SPATIAL_MOTION_DEFAULTS, **motion}
     box = _read_box(reader, body["box"], path + ("box",), spatial_sigma_layout(o["release_degree"], o["intercept_degree"]))
     cost = reader.choice(body.get("cost", "time"), path + ("cost",), COSTS)
-    return RegraspProblem((), gravity, task, box, cost, reader.line(path), motion, preset)
+    return RegraspProblem((), gravity, task, box, cost, reader.line(path), motion, preset, dh)
 
 
 def _read_spatial_task(reader, value, path) -> SpatialRegraspTask:
