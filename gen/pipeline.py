@@ -129,8 +129,7 @@ def _dh_spec_arm(spec):
         spherical_wrist(arm)
     except ValueError as err:
         raise spec.error(("regrasp", "arm", "dh"), "six DH rows whose joints 4-6 form a spherical wrist with the "
-                         "tool origin at the wrist centre (as the PUMA 560's)", str(err),
-                         "write the angles alpha exactly (pi/2, not 1.5708)") from None
+                         "tool origin at the wrist centre (as the PUMA 560's)", str(err)) from None
     return rows, arm
 
 

@@ -117,6 +117,22 @@ def test_an_arm_without_a_spherical_wrist_is_a_located_error(tmp_path):
     e = err.value
     assert e.key_path == "regrasp.arm.dh" and e.line == line_of(text, "    dh:"), str(e)
     assert "spherical wrist" in e.expected and "joint 4" in e.got, str(e)
+    assert e.hint is None  # the angles are exact: no hint about decimals
+
+
+@pytest.mark.parametrize("old, new, row", [("alpha: -pi/2, d: 0,", "alpha: -1.5707963, d: 0,", 4),
+                                           ("alpha: pi/2, d: 0.4318", "alpha: 1.5708, d: 0.4318", 3),
+                                           ("alpha: 0, d: 0, com: [0, 0, 0.032]", "alpha: pi/2, d: 0, com: [0, 0, 0.032]", 5)])
+def test_a_wrist_angle_that_is_not_exact_is_refused_at_load(tmp_path, old, new, row):
+    """α4, α5 = ±π/2 and α6 = 0 or π exactly (a decimal right angle leaves cos α ≠ 0, so axis 5 is not
+    perpendicular to axes 4 and 6): refused by the spec reader at the row's alpha, before any derivation."""
+    text = dh_spec_text().replace(old, new)
+    assert text != dh_spec_text()
+    with pytest.raises(SpecError) as err:
+        load_spec(write_spec(tmp_path, text, "decimal.yaml"))
+    e = err.value
+    assert e.key_path == f"regrasp.arm.dh[{row}].alpha" and e.line == line_of(text, new), str(e)
+    assert ("pi/2, not as a decimal" in e.hint) if row != 5 else e.hint is None, str(e)
 
 
 # ---- the PUMA 560 from DH rows takes the preset's values ----------------------------------
@@ -143,7 +159,7 @@ def test_the_dh_puma_takes_the_preset_values(dh_kernels):
     rng = np.random.default_rng(12)
     lo, hi = np.array(spec.lower), np.array(spec.upper)
     S = lo + (hi - lo) * rng.random((16, len(lo)))
-    lam = rng.uniform(0, 1, 16)
+    lam = rng.uniform(0, 1, (16, 1))
     p = np.array(list(ref.PARAMS.values()))
     for name in ref.KERNELS:
         f, g = getattr(k, name), getattr(ref, name)

@@ -372,7 +372,7 @@ DH_KEYS = ("a", "alpha", "d", "com", "mass", "inertia")
 def _read_dh(reader, value, path) -> tuple[DHRow, ...]:
     """``dh: [{a, alpha, d, com, mass, inertia}, ×6]`` (every key required)."""
     expected = (f"a list of {SPATIAL_JOINTS} DH rows {{a, alpha, d, com: [x, y, z], mass, inertia: "
-                "[Ixx, Iyy, Izz]}} (a 6-axis arm with a spherical wrist)")
+                "[Ixx, Iyy, Izz]} (a 6-axis arm with a spherical wrist)")
     items = reader.sequence(value, path, expected)
     if len(items) != SPATIAL_JOINTS:
         raise reader.error(path, expected, f"{len(items)} rows")
@@ -392,7 +392,27 @@ def _read_dh(reader, value, path) -> tuple[DHRow, ...]:
                           d=constant_number(reader, row["d"], at + ("d",)), com=com,
                           mass=_non_negative(reader, row["mass"], at + ("mass",), "a link mass"),
                           inertia=tuple(inertia)))
+    _check_wrist_angles(reader, rows, path)
     return tuple(rows)
+
+
+def _check_wrist_angles(reader, rows, path):
+    """The wrist's twists exactly, before any derivation: a spherical wrist needs axis 5 ⊥ axes
+    4 and 6 (cos α4 = cos α5 = 0) and the tool's z along axis 6 (sin α6 = 0). A decimal such as
+    1.5708 would fail the wrist check only after a long derivation (cos 1.5708 is no exact 0),
+    so it is refused here; the lengths are checked with the kinematics
+    (:func:`gen.regrasp.wrist.spherical_wrist`, when the kernels are built)."""
+    import sympy
+
+    for i, (trig, want) in ((3, (sympy.cos, "pi/2 or -pi/2")), (4, (sympy.cos, "pi/2 or -pi/2")),
+                            (5, (sympy.sin, "0 or pi"))):
+        alpha = rows[i].alpha
+        if sympy.simplify(trig(alpha)) != 0:
+            raise reader.error(path + (i, "alpha"), f"alpha = {want} exactly (joint {i + 1} of a spherical wrist"
+                               + (": the tool's approach axis is joint 6's axis)" if i == 5 else
+                                  ": joint 5's axis perpendicular to joints 4 and 6)"),
+                               str(alpha), "write the angle as pi/2, not as a decimal" if alpha.atoms(sympy.Float)
+                               or not alpha.is_Integer and alpha.is_Rational else None)
 
 
 def _non_negative(reader, value, path, what) -> float:
