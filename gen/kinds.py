@@ -44,7 +44,7 @@ PROBLEM_KINDS = {kind.kind: kind for kind in (
                 ANALYSIS, "a driftless system given by its vector fields (system:)"),
     ProblemKind("regrasp", ("regrasp",), "gen.spec.regrasp:read_regrasp_spec",
                 "gen.pipeline:regrasp_kernel_module", ("regrasp",),
-                "a planar n-R arm or a spatial 6-axis arm (preset) tossing an object and catching it at a "
+                "a planar n-R arm or a spatial 6-axis arm (preset or DH rows) tossing an object and catching it at a "
                 "new grasp (regrasp:)"),
     ProblemKind("grasp", ("grasp",), "gen.spec.grasp:read_grasp_spec", "gen.grasp:build_module",
                 ("analyze", "gait"), "fingers holding one object, breaking and making contact (grasp:)"),
