@@ -4,7 +4,8 @@ The rows here are the PUMA 560's published standard-DH table and inertial data (
 Armstrong-Hélouvry 1994, the same numbers as tests/test_regrasp_spatial.py's table), written
 out below; the spec otherwise is examples/puma560_regrasp.yaml. Its kernels must take the
 preset example's values (the committed generated/puma560_regrasp, kept equal to the generator's
-output by tests/test_golden.py); every bad DH key is a located SpecError."""
+output by tests/test_golden.py); every bad DH key is a located SpecError; the generated text
+does not depend on the hash seed."""
 
 from __future__ import annotations
 
@@ -139,15 +140,44 @@ def test_a_wrist_angle_that_is_not_exact_is_refused_at_load(tmp_path, old, new, 
 
 
 @pytest.fixture(scope="module")
-def dh_kernels(tmp_path_factory):
-    """The DH spec generated once (numpy backend), loaded."""
+def dh_generated(tmp_path_factory):
+    """The DH spec generated once in this process (numpy backend): ``{file: text}``."""
     from gen.emit import write_tree_atomic
     from gen.pipeline import generate
 
     root = tmp_path_factory.mktemp("dh_spec")
     result = generate(write_spec(root, dh_spec_text(), "puma_dh_regrasp.yaml"), ("numpy",))
     write_tree_atomic(root / result.name, result.files)
-    return load_kernels(root / result.name)
+    return root / result.name, result.files
+
+
+@pytest.fixture(scope="module")
+def dh_kernels(dh_generated):
+    return load_kernels(dh_generated[0])
+
+
+@pytest.mark.slow
+def test_the_dh_spec_generates_the_same_bytes_under_another_hash_seed(dh_generated, tmp_path):
+    """A second generation in a fresh process with PYTHONHASHSEED=12345 (this process runs with
+    the environment's seed, random when unset; 7 if that is 12345), another cwd and spec path
+    writes the same files as this process did."""
+    import os
+    import subprocess
+    import sys
+
+    from conftest import subprocess_env
+
+    seed = "12345" if os.environ.get("PYTHONHASHSEED") != "12345" else "7"
+    spec = write_spec(tmp_path, dh_spec_text(), "puma_dh_regrasp.yaml")
+    run = subprocess.run([sys.executable, str(ROOT / "cli.py"), "generate", spec.name, "-o", "out",
+                          "--backend", "numpy", "-q"], cwd=tmp_path, env=subprocess_env(PYTHONHASHSEED=seed),
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    folder, files = dh_generated
+    out = tmp_path / "out" / folder.name
+    assert sorted(p.name for p in out.iterdir()) == sorted(files)
+    different = [name for name, text in files.items() if (out / name).read_text() != text]
+    assert not different, f"PYTHONHASHSEED={seed} gave other bytes for {different}"
 
 
 @pytest.mark.slow
