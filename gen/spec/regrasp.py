@@ -207,7 +207,7 @@ def _read_motion(reader, value, path) -> dict:
 def _read_arm(reader, value, path):
     arm = reader.mapping(value, path, "a mapping with links (and optionally gravity), or {preset: "
                          + ", ".join(ARM_PRESETS) + "}, or {dh: [six DH rows]}")
-    reader.check_keys(arm, path, ("links",), ("gravity",), "regrasp.arm (a planar arm's links, or a preset)")
+    reader.check_keys(arm, path, ("links",), ("gravity",), "regrasp.arm (a planar arm's links, or a spatial preset or dh rows)")
     where = path + ("links",)
     items = reader.sequence(arm["links"], where, f"a list of 3 to {MAX_JOINTS} links (a planar n-R arm)")
     if not 3 <= len(items) <= MAX_JOINTS:
