@@ -921,6 +921,19 @@ def _parents() -> dict:
     return {"quiet": quiet, "force": force, "kernels": kernels, "outputs": outputs}
 
 
+def _sweep_options(parser, work: str, serial_work: str) -> None:
+    """--workers | --scheduler | --serial (mutually exclusive) of a command that runs on gen.sweep;
+    ``work`` / ``serial_work`` say what the cluster / this process then does."""
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=positive_int, default=None, metavar="N",
+                       help=f"{work} on a local cluster of N worker processes, one thread each "
+                            "(default: the machine's cores; a single chunk runs in this process)")
+    where.add_argument("--scheduler", type=scheduler_address, default=None, metavar="ADDRESS",
+                       help="use the dask.distributed scheduler at ADDRESS (tcp://host:8786) instead "
+                            "(default: $NHGEN_SCHEDULER when set and --workers is not given)")
+    where.add_argument("--serial", action="store_true", help=f"no dask: {serial_work} in this process")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from gen.planners.registry import motion_planners
 
@@ -1026,14 +1039,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "(default 0.01: 459 samples)")
     rg.add_argument("--samples", type=positive_int, default=None, metavar="N",
                     help="override the number of samples (>= 1)")
-    where = rg.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=positive_int, default=None, metavar="N",
-                       help="check the samples on a local cluster of N worker processes, one thread each "
-                            "(default: the machine's cores; a single chunk runs in this process)")
-    where.add_argument("--scheduler", type=scheduler_address, default=None, metavar="ADDRESS",
-                       help="use the dask.distributed scheduler at ADDRESS (tcp://host:8786) instead "
-                            "(default: $NHGEN_SCHEDULER when set and --workers is not given)")
-    where.add_argument("--serial", action="store_true", help="no dask: check every chunk in this process")
+    _sweep_options(rg, "check the samples", "check every chunk")
     rg.add_argument("--smax", choices=("certified", "grid"), default="certified",
                     help="the slope bound of the adaptive check: certified (interval arithmetic on the emitted "
                          "dpsi_dlam, per lambda piece: cannot step over a violation; default) or grid (1.5 x the "
@@ -1071,14 +1077,7 @@ def build_parser() -> argparse.ArgumentParser:
     th.add_argument("--seed", type=seed, default=None, help="the noise's seed, >= 0 (default: the spec's noise.seed)")
     th.add_argument("--timing-noise", type=timing_noise, default=None, metavar="SIGMA",
                     help="standard deviation of the opening time [s], >= 0 (default: the spec's noise.timing)")
-    th_where = th.add_mutually_exclusive_group()
-    th_where.add_argument("--workers", type=positive_int, default=None, metavar="N",
-                          help="run the trials on a local cluster of N worker processes, one thread each "
-                               "(default: the machine's cores; a single chunk runs in this process)")
-    th_where.add_argument("--scheduler", type=scheduler_address, default=None, metavar="ADDRESS",
-                          help="use the dask.distributed scheduler at ADDRESS (tcp://host:8786) instead "
-                               "(default: $NHGEN_SCHEDULER when set and --workers is not given)")
-    th_where.add_argument("--serial", action="store_true", help="no dask: run every chunk in this process")
+    _sweep_options(th, "run the trials", "run every chunk")
     th.add_argument("--chunk-size", type=chunk_size, default=10_000, metavar="N",
                     help="trials per task, a multiple of 250 (default 10000); the result does not depend on it")
     th.set_defaults(func=cmd_throw)

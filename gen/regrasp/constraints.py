@@ -405,6 +405,20 @@ def shared_pieces(definitions, prefix):
     return tuple(replacements), tuple((s, e) for (s, _), e in zip(definitions, exprs))
 
 
+def module_constants(motion, cs: ConstraintSet) -> dict:
+    """The constants a regrasp module exports (planar or spatial): σ's names and meanings, the
+    constraint names, the phases and their time maps, the motion's options without limits."""
+    return {
+        "SIGMA": motion.sigma_names(),
+        "SIGMA_DOC": tuple(motion.sigma_doc),
+        "CONSTRAINTS": cs.names,
+        "PHASES": PHASES,
+        "TIME_MAP": "release: t = lam * t_r; intercept: t = t_r + lam * t_f; stop: t = t_g + lam * t_s; "
+                    "t_g = t_r + t_f",
+        "OPTIONS": {k: v for k, v in motion.options.items() if k != "limits"},
+    }
+
+
 def regrasp_module(name: str, motion: RegraspMotion, spec_hash: str = "0" * 64,
                    description: str | None = None) -> KernelModule:
     """The regrasp kernels of ``motion``, vectorised over leading batch axes (numpy: σ
@@ -488,15 +502,7 @@ def regrasp_module(name: str, motion: RegraspMotion, spec_hash: str = "0" * 64,
                f"Gap [m] between each link's capsule and the flying object's capsule at t = t_r + λ t_f "
                f"(the least endpoint-to-segment distance minus both radii). Shape (..., {n}).", gap_defs),
     )
-    constants = {
-        "SIGMA": motion.sigma_names(),
-        "SIGMA_DOC": tuple(motion.sigma_doc),
-        "CONSTRAINTS": cs.names,
-        "PHASES": PHASES,
-        "TIME_MAP": "release: t = lam * t_r; intercept: t = t_r + lam * t_f; stop: t = t_g + lam * t_s; "
-                    "t_g = t_r + t_f",
-        "OPTIONS": {k: v for k, v in motion.options.items() if k != "limits"},
-    }
+    constants = module_constants(motion, cs)
     return KernelModule(
         name=name,
         description=(description if description is not None else

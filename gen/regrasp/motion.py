@@ -254,6 +254,38 @@ def _gravity(arm, gravity):
     return sympy.Float(gravity, 17)
 
 
+def phase_polynomials(D, q0, release, catch, w, v, times, release_degree, intercept_degree):
+    """The joint polynomials of the three phases, as definitions added to ``D`` in a fixed order.
+
+    ``release = (q_r, qd_r)``, ``catch = (q_g, qd_g)`` (n-tuples), ``q0`` the start at rest,
+    ``w``/``v`` the free release/interception coefficients per joint, ``times = (t_r, t_f, t_s)``.
+    Returns ``(a, qdd_r, b, qdd_g, c_stop)``: per joint the coefficients of the release phase
+    (τ = t/t_r, ``Q(0) = q0``, ``Q'(0) = 0``, ``Q(1) = q_r``, ``Q'(1) = t_r qd_r``), the
+    acceleration at release, the interception's (τ = (t − t_r)/t_f, C² at the release, ending at
+    ``(q_g, t_f qd_g)``), the acceleration at the catch, and the stop phase's quartic
+    (τ = (t − t_g)/t_s, C² from the catch, at rest with q̈ = 0 at τ = 1)."""
+    (q_r, qd_r), (q_g, qd_g), (t_r, t_f, t_s) = release, catch, times
+    n = len(q0)
+    a = []
+    for j in range(n):
+        coeffs = boundary_polynomial(release_degree, [q0[j], 0], [q_r[j], t_r * qd_r[j]], w[j])
+        a.append([D.add(f"a{j + 1}_{k}", c) if k < 4 else c for k, c in enumerate(coeffs)])
+    one = sympy.S.One
+    qdd_r = D.vector("qdd_r", [_poly(a[j], one, 2) / t_r ** 2 for j in range(n)])
+    b = []
+    for j in range(n):
+        coeffs = boundary_polynomial(intercept_degree, [q_r[j], t_f * qd_r[j], t_f ** 2 * qdd_r[j]],
+                                     [q_g[j], t_f * qd_g[j]], v[j])
+        b.append([D.add(f"b{j + 1}_{k}", c) if 3 <= k < 5 else c for k, c in enumerate(coeffs)])
+    # Q = c0 + c1 τ + c2 τ² + c3 τ³ + c4 τ⁴ with Q'(1) = Q''(1) = 0: c4 = (c1 + c2)/2, c3 = −c1 − 4 c2/3.
+    qdd_g = D.vector("qdd_g", [_poly(b[j], one, 2) / t_f ** 2 for j in range(n)])
+    c_stop = []
+    for j in range(n):
+        c0, c1, c2 = q_g[j], t_s * qd_g[j], t_s ** 2 * qdd_g[j] / 2
+        c_stop.append([c0, c1, c2, D.add(f"s{j + 1}_3", -c1 - 4 * c2 / 3), D.add(f"s{j + 1}_4", (c1 + c2) / 2)])
+    return a, qdd_r, b, qdd_g, c_stop
+
+
 def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, release_degree: int = 5,
                    intercept_degree: int = 4, direction: int = 1, turns: int = 0,
                    release_orientation: str = "solve", gravity: float = 9.81,
@@ -394,29 +426,9 @@ def regrasp_motion(arm: ArmDynamics, task: RegraspTask = RegraspTask(), *, relea
         vel_g = (vel_r[0], D.add("vg_y", vel_r[1] - g * t_f), vel_r[2])
     qd_g = D.vector("qd_g", joint_rates("Jg", q_g, vel_g, qd_free_g))
 
-    # ---- release polynomials (τ = t/t_r) and the acceleration at release
-    a = []
-    for j in range(n):
-        coeffs = boundary_polynomial(release_degree, [q0[j], 0], [q_r[j], t_r * qd_r[j]], w[j])
-        a.append([D.add(f"a{j + 1}_{k}", c) if k < 4 else c for k, c in enumerate(coeffs)])
+    a, qdd_r, b, qdd_g, c_stop = phase_polynomials(D, q0, (q_r, qd_r), (q_g, qd_g), w, v, (t_r, t_f, t_s),
+                                                   release_degree, intercept_degree)
     one = sympy.S.One
-    qdd_r = D.vector("qdd_r", [_poly(a[j], one, 2) / t_r ** 2 for j in range(n)])
-
-    # ---- interception polynomials (τ = (t − t_r)/t_f)
-    b = []
-    for j in range(n):
-        coeffs = boundary_polynomial(intercept_degree, [q_r[j], t_f * qd_r[j], t_f ** 2 * qdd_r[j]],
-                                     [q_g[j], t_f * qd_g[j]], v[j])
-        b.append([D.add(f"b{j + 1}_{k}", c) if 3 <= k < 5 else c for k, c in enumerate(coeffs)])
-
-    # ---- stop phase (τ = (t − t_g)/t_s): C² from the catch, at rest with q̈ = 0 at τ = 1.
-    # Q = c0 + c1 τ + c2 τ² + c3 τ³ + c4 τ⁴ with Q'(1) = Q''(1) = 0:
-    # c4 = (c1 + c2)/2, c3 = −c1 − 4 c2/3.
-    qdd_g = D.vector("qdd_g", [_poly(b[j], one, 2) / t_f ** 2 for j in range(n)])
-    c_stop = []
-    for j in range(n):
-        c0, c1, c2 = q_g[j], t_s * qd_g[j], t_s ** 2 * qdd_g[j] / 2
-        c_stop.append([c0, c1, c2, D.add(f"s{j + 1}_3", -c1 - 4 * c2 / 3), D.add(f"s{j + 1}_4", (c1 + c2) / 2)])
 
     # ---- the hand's state at both ends recomputed from the polynomials (event constraints)
     def hand_state(prefix, coeffs, T):

@@ -54,7 +54,7 @@ import sympy
 
 from ..spec.regrasp import SpatialRegraspTask, spatial_sigma_layout  # plain data
 from ..symbols import symbol
-from .motion import PhaseMotion, _Defs, _gravity, _param, _poly, _solve3, boundary_polynomial
+from .motion import PhaseMotion, _Defs, _gravity, _param, _poly, _solve3, phase_polynomials
 from .wrist import SphericalWrist, spherical_wrist
 
 SPATIAL_SHAPES = ("bar", "cylinder")
@@ -270,21 +270,8 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, release_degr
 
     # ---- release, interception and stop polynomials (as gen.regrasp.motion)
     one = sympy.S.One
-    a_c = []
-    for j in range(n):
-        coeffs = boundary_polynomial(release_degree, [q0[j], 0], [q_r[j], t_r * qd_r[j]], w[j])
-        a_c.append([D.add(f"a{j + 1}_{k}", c) if k < 4 else c for k, c in enumerate(coeffs)])
-    qdd_r = D.vector("qdd_r", [_poly(a_c[j], one, 2) / t_r ** 2 for j in range(n)])
-    b_c = []
-    for j in range(n):
-        coeffs = boundary_polynomial(intercept_degree, [q_r[j], t_f * qd_r[j], t_f ** 2 * qdd_r[j]],
-                                     [q_g[j], t_f * qd_g[j]], v[j])
-        b_c.append([D.add(f"b{j + 1}_{k}", c) if 3 <= k < 5 else c for k, c in enumerate(coeffs)])
-    qdd_g = D.vector("qdd_g", [_poly(b_c[j], one, 2) / t_f ** 2 for j in range(n)])
-    c_stop = []
-    for j in range(n):
-        c0, c1, c2 = q_g[j], t_s * qd_g[j], t_s ** 2 * qdd_g[j] / 2
-        c_stop.append([c0, c1, c2, D.add(f"s{j + 1}_3", -c1 - 4 * c2 / 3), D.add(f"s{j + 1}_4", (c1 + c2) / 2)])
+    a_c, qdd_r, b_c, qdd_g, c_stop = phase_polynomials(D, q0, (q_r, qd_r), (q_g, qd_g), w, v, (t_r, t_f, t_s),
+                                                       release_degree, intercept_degree)
 
     # ---- the hand's kinematics at joint values (q, q̇, q̈): definitions with a prefix
     Jv_all, Jw_all = jac[:3, :], jac[3:, :]

@@ -39,9 +39,9 @@ import sympy
 from ..ir import (AUXILIARY, Argument, Kernel, KernelModule, ModuleMetadata, column, parameter_argument,
                   prune_definitions)
 from ..symbols import symbol
-from .constraints import EPS_SPEED2, ConstraintSet, lambda_derivative, limit_constraints, shared_pieces
+from .constraints import (EPS_SPEED2, ConstraintSet, lambda_derivative, limit_constraints, module_constants,
+                          shared_pieces)
 from .geometry import point_segment_distance2
-from .motion import PHASES
 from .spatial import SpatialRegraspMotion, _cross, _dot
 
 
@@ -321,15 +321,7 @@ def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: s
                "wrist centre), the hand's tip (wrist centre + palm · a), and the bar's two ends, at the phase's "
                f"λ. Shape (..., 3, {3 * (n_pts + 3)})."),
     )
-    constants = {
-        "SIGMA": motion.sigma_names(),
-        "SIGMA_DOC": tuple(motion.sigma_doc),
-        "CONSTRAINTS": cs.names,
-        "PHASES": PHASES,
-        "TIME_MAP": "release: t = lam * t_r; intercept: t = t_r + lam * t_f; stop: t = t_g + lam * t_s; "
-                    "t_g = t_r + t_f",
-        "OPTIONS": {k: v for k, v in motion.options.items() if k != "limits"},
-    }
+    constants = module_constants(motion, cs)
     return KernelModule(
         name=name,
         description=(description if description is not None else
