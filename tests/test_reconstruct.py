@@ -162,9 +162,9 @@ def _sphere_rms(fn):
 
 
 def test_degree_seven_under_fits_an_object_with_degree_eight_and_nine_detail():
-    """Seed 000's object has degree 2, so every N ≥ 2 contains it: N = 7 cannot under-fit it
+    """The object of Bicchi et al. (1995) has degree 2, so every N ≥ 2 contains it: N = 7 cannot under-fit it
     (the ordering of Fig. 4 is shown on it for λ in the exploration test). Here the object is
-    the seed's plus small degree-8 and -9 terms, which N = 7 cannot represent: on uniform data
+    the paper's plus small degree-8 and -9 terms, which N = 7 cannot represent: on uniform data
     (noise σ = 1 %, λ = 0.002) its fit leaves their whole RMS √((f_80² + f_9,-3²)/4π) as radial
     error (orthogonal harmonics), while N = 9 keeps them up to the shrinkage 1/(1 + λ l(l+1))
     (13 % and 15 % lost), plus the noise of 100 coefficients √(100·σ²/k) and the 0.4 % / 1.2 %
@@ -240,7 +240,7 @@ def turned_x(tmp_path_factory):
 
 @pytest.mark.slow
 def test_exploration_of_the_papers_object_one_percent_noise(kernels, turned_x):
-    """Seed 000 Fig. 4's λ ordering on the seed's object (f_00 = 1, f_10 = 0.4, f_20 = 0.1),
+    """Bicchi et al. (1995), Fig. 4's λ ordering on the paper's object (f_00 = 1, f_10 = 0.4, f_20 = 0.1),
     explored with σ = 0.003 = 1 % of its mean radius (≈ 0.3) in two grasps (the second turned
     90° about the body x axis, so the first chart's poles lie on its equator): 60 000 samples,
     30 s of rolling each.

@@ -57,7 +57,7 @@ GRID_DEGREES, GRID_LAMBDAS = (5, 7, 9), (2e-5, 2e-3, 5e-2)
 
 
 def plot_grid(path, fits, u, v, rho, true_coefficients=None, slab=0.05):
-    """Seed 000 Fig. 4's trade-off: one panel per fit of ``fits`` {(N, λ): Fit}, rows N, columns
+    """Bicchi et al. (1995), Fig. 4's trade-off: one panel per fit of ``fits`` {(N, λ): Fit}, rows N, columns
     λ, each the meridian profile ρ(v) at u = 0 of the fit (and of the true surface when
     known), with the data points within ``slab`` rad of that meridian; titled with the RMS
     radial error against the truth (or the RMS residual on the data)."""
