@@ -680,7 +680,7 @@ def cmd_explore(args) -> int:
             if not args.quiet:
                 print(f"run {j}: generating the kernels of the object turned {angle:g} deg about its body "
                       f"{axis} axis (numpy, in a temporary folder)", file=sys.stderr)
-            regrasps.append((Q, turned_kernels(true_object, Q, f"{spec.name}_turn{j}", work)))
+            regrasps.append((Q, turned_kernels(true_object, Q, f"{spec.name}_turn{j}", work, _progress(args.quiet))))
         try:
             arrays, header = explore(k, args.steps, args.noise, args.seed, dt=args.dt, progress=_progress(args.quiet),
                                      regrasps=regrasps)

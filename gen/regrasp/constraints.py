@@ -386,12 +386,19 @@ def regrasp_constraints(motion: RegraspMotion) -> ConstraintSet:
     items += event_constraints(motion, cross)
     chain, reduced = shared_pieces(definitions[n_torques:], "geo_part")
     definitions = definitions[:n_torques] + list(chain) + list(reduced)
+    return constraint_set(items, definitions, motion.lam, torques)
+
+
+def constraint_set(items, definitions, lam, torques) -> ConstraintSet:
+    """The :class:`ConstraintSet` of the named entries ``items`` ((name, expr), in Ψ's order) over
+    ``definitions``: one CSE of the entries into ``psi_part`` pieces, then ∂Ψ/∂λ through them.
+    Shared by the planar and the spatial Ψ."""
     names = tuple(n for n, _ in items)
     chain, reduced = shared_pieces([(None, e) for _, e in items], "psi_part")
     definitions = tuple(definitions) + chain
     psi = tuple(e for _, e in reduced)
-    dd, dpsi = lambda_derivative(psi, prune_definitions(definitions, psi), motion.lam)
-    return ConstraintSet(names, psi, dpsi, definitions, dd, motion.lam, tuple(torques))
+    dd, dpsi = lambda_derivative(psi, prune_definitions(definitions, psi), lam)
+    return ConstraintSet(names, psi, dpsi, definitions, dd, lam, tuple(torques))
 
 
 def shared_pieces(definitions, prefix):

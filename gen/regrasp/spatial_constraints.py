@@ -39,8 +39,7 @@ import sympy
 from ..ir import (AUXILIARY, Argument, Kernel, KernelModule, ModuleMetadata, column, parameter_argument,
                   prune_definitions)
 from ..symbols import symbol
-from .constraints import (EPS_SPEED2, ConstraintSet, lambda_derivative, limit_constraints, module_constants,
-                          shared_pieces)
+from .constraints import EPS_SPEED2, constraint_set, limit_constraints, module_constants, shared_pieces
 from .geometry import point_segment_distance2
 from .spatial import SpatialRegraspMotion, _cross, _dot
 
@@ -203,12 +202,7 @@ def spatial_regrasp_constraints(motion: SpatialRegraspMotion):
     for phase, hand, tau in zip(motion.phases, motion.phase_hands, torques):
         items += _phase_constraints(motion, phase, hand, tau, hoist)
     items += event_constraints(motion)
-    names = tuple(n for n, _ in items)
-    chain, reduced = shared_pieces([(None, e) for _, e in items], "psi_part")
-    definitions = tuple(definitions) + chain
-    psi = tuple(e for _, e in reduced)
-    dd, dpsi = lambda_derivative(psi, prune_definitions(definitions, psi), motion.lam)
-    return ConstraintSet(names, psi, dpsi, definitions, dd, motion.lam, tuple(torques))
+    return constraint_set(items, definitions, motion.lam, torques)
 
 
 def link_gaps(motion, hand):
