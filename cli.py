@@ -799,6 +799,123 @@ def cmd_reconstruct(args) -> int:
     return EXIT_OK
 
 
+# -- study (gen.reconstruct.study: explore + reconstruct over (noise, seed) x (N, lambda) on gen.sweep) --
+
+
+def _list_of(text, one, what):
+    """Comma-separated values, each checked by ``one``, none twice."""
+    items = [part.strip() for part in str(text).split(",")]
+    if not items or any(not part for part in items):
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of {what}; got {text!r}")
+    values = []
+    for part in items:
+        try:
+            value = one(part)
+        except argparse.ArgumentTypeError as err:
+            raise argparse.ArgumentTypeError(f"{part!r} in {text!r}: {err}") from None
+        if value in values:
+            raise argparse.ArgumentTypeError(f"expected each value at most once; got {part!r} twice in {text!r}")
+        values.append(value)
+    return tuple(values)
+
+
+def degree_list(text) -> tuple:
+    """``study --degrees``: e.g. 5,7,9."""
+    return _list_of(text, degree, "degrees")
+
+
+def lambda_list(text) -> tuple:
+    """``study --lambdas``: numbers >= 0 and 'gcv', e.g. 0,0.002,0.05,gcv."""
+    return _list_of(text, regularisation, "lambdas (numbers >= 0 or gcv)")
+
+
+def noise_list(text) -> tuple:
+    """``study --noise``: e.g. 0,0.003,0.01."""
+    return _list_of(text, noise_level, "noise levels")
+
+
+def study_file(text) -> str:
+    """``study --out``: a .csv or .json file."""
+    from gen.reconstruct.study_report import FORMATS
+
+    output_file(text)
+    if Path(text).suffix.lower() not in FORMATS:
+        raise argparse.ArgumentTypeError(f"expected a file name ending in {' or '.join(FORMATS)}; got {text!r}")
+    return text
+
+
+def cmd_study(args) -> int:
+    import contextlib
+    import tempfile
+
+    from gen.emit.write import atomic_path, same_file, write_file_atomic
+    from gen.reconstruct.study import StudyGrid, run_study, true_coefficients
+    from gen.reconstruct.study_report import plot_study, progress_line, summary_lines, table_text
+    from gen.spec import load_spec
+    from gen.sweep import SweepError, SweepOptions
+
+    outputs = [("--out", args.out)] + ([("--plot", args.plot)] if args.plot else [])
+    for option, path in outputs:
+        if same_file(path, args.spec):
+            print(f"nhgen: {option} {path} is the spec file itself; choose another output file", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    if args.plot and same_file(args.plot, args.out):
+        print(f"nhgen: --out and --plot are the same file ({args.out})", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.steps < 2 * args.runs:
+        print(f"nhgen: --steps {args.steps} is fewer than 2 samples for each of the {args.runs} runs", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    spec = load_spec(args.spec)
+    if spec.object.kind != "radial_harmonics" or len(spec.fingers) != 1:
+        print(f"nhgen: {args.spec}: study needs a radial_harmonics object and one plane finger "
+              "(like examples/harmonic_on_plane.yaml)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    _, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
+    shape = spec.object.shape
+    true_object = {"normalization": shape.get("normalization", "orthonormal"), "scale": float(shape.get("scale", 1)),
+                   "coefficients": [[int(l), int(s), float(f)] for l, s, f in shape["coefficients"]]}
+    grid = StudyGrid(noises=args.noise, seeds=args.seeds, degrees=args.degrees, lambdas=args.lambdas, steps=args.steps,
+                     dt=args.dt, runs=args.runs, r=args.r, seed=args.seed)
+    sweep = SweepOptions(serial=args.serial, workers=args.workers, scheduler=args.scheduler)
+    say = None if args.quiet else (lambda message: print(message, file=sys.stderr, flush=True))
+    with contextlib.ExitStack() as stack:
+        work = args.turned_dir or stack.enter_context(tempfile.TemporaryDirectory(prefix="nhgen-study-"))
+        turned = []
+        for j, (axis, angle) in enumerate(REGRASP_TURNS[:args.runs - 1], start=2):
+            from gen.reconstruct.rotate import axis_rotation, turned_kernels
+
+            Q = axis_rotation(axis, angle)
+            if say:
+                say(f"run {j}: generating the kernels of the object turned {angle:g} deg about its body {axis} axis "
+                    f"(numpy, in {work})")
+            turned.append((Q, turned_kernels(true_object, Q, f"{spec.name}_turn{j}", work, _progress(args.quiet))))
+        line = None if args.quiet else progress_line(grid.tasks)
+        try:
+            study = run_study(k, true_coefficients(true_object), grid, turned=turned, sweep=sweep,
+                              chunk_size=args.chunk_size, on_task=line, say=say)
+        except SweepError as err:  # no scheduler, or a chunk failed on a worker
+            print(f"nhgen: {spec.name}: {err}", file=sys.stderr)
+            return EXIT_FAILED
+        finally:
+            if line is not None:
+                line.close()
+    write_file_atomic(args.out, table_text(study, args.out, spec.name))
+    for text in summary_lines(study):
+        print(text)
+    print(f"study written to {args.out}")
+    if args.plot:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            print("nhgen: --plot needs matplotlib, which is not installed; the study was written", file=sys.stderr)
+            return EXIT_FAILED
+        with atomic_path(args.plot) as tmp:
+            plot_study(tmp, study, f"{spec.name}: whole-sphere RMS radius error, {grid.seeds} seeds, {grid.steps} samples, "
+                                   f"{grid.runs} run(s)")
+        print(f"plot written to {args.plot}")
+    return EXIT_OK
+
+
 def rotation(text):
     """``AXIS:ANGLE`` for ``nhgen gait --rotate``: AXIS x, y, z (optionally signed) or three
     numbers 'a,b,c'; ANGLE in degrees."""
@@ -1163,6 +1280,55 @@ def build_parser() -> argparse.ArgumentParser:
                     help="also plot fits over N = 5, 7, 9 and lambda = 2e-5, 2e-3, 5e-2 (meridian profiles "
                          "with the data and, when known, the true surface): the trade-off of the paper's Fig. 4")
     rc.set_defaults(func=cmd_reconstruct)
+    st = sub.add_parser("study", parents=[shared["kernels"], shared["quiet"]],
+                        help="explore and reconstruct SPEC's object over noise levels, seeds, degrees N and lambdas",
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        description="A reconstruction study of SPEC's (true) radial_harmonics object: for each noise "
+                                    "level and seed, one simulated exploration (as `nhgen explore`: rolling on one flat "
+                                    "finger, seeded noise, --runs grasps) dead-reckoned into body-frame points, then "
+                                    "fitted at every (N, lambda) of the grid (as `nhgen reconstruct`; the exploration is "
+                                    "not repeated per fit). Each fit is measured against the spec's true object: the "
+                                    "largest and the RMS coefficient error, the whole-sphere RMS radius error (an exact "
+                                    "quadrature), the RMS residual on the data and, for gcv, the lambda GCV chose. The "
+                                    "explorations run on a local dask cluster (--workers), an existing one (--scheduler, "
+                                    "$NHGEN_SCHEDULER) or in this process (--serial, or a single exploration); the table "
+                                    "is the same bytes in every case. Prints the best (N, lambda) per noise level and "
+                                    "the grid of errors; writes the table (--out .csv or .json) and, with --plot, the "
+                                    "error against N per lambda, a panel per noise level (README, Reconstruction "
+                                    "studies). Exit 1 when the sweep fails.",
+                        epilog="examples:\n"
+                               "  nhgen study examples/harmonic_on_plane.yaml --degrees 2,4,6 --lambdas 0,0.002,gcv \\\n"
+                               "      --noise 0,0.003 --seeds 2 --steps 8000 --out study.csv --plot study.png\n"
+                               "  nhgen study examples/harmonic_on_plane.yaml --runs 2 --steps 60000 --degrees 5,7,9 \\\n"
+                               "      --lambdas 0,0.002,0.05,gcv --noise 0,0.003,0.01 --seeds 4 --workers 2 --out study.json\n"
+                               "  nhgen study examples/harmonic_on_plane.yaml --scheduler tcp://host:8786 --seeds 16 \\\n"
+                               "      --runs 2 --turned-dir /shared/nhgen-turned --out study.csv")
+    st.add_argument("spec", metavar="SPEC")
+    st.add_argument("--degrees", type=degree_list, default=(5, 7, 9), metavar="N,N,...",
+                    help="degrees N of the fits, comma-separated (default 5,7,9)")
+    st.add_argument("--lambdas", type=lambda_list, default=(0.0, 0.002, 0.05, "gcv"), metavar="L,L,...",
+                    help="regularisation weights >= 0 and/or gcv, comma-separated (default 0,0.002,0.05,gcv)")
+    st.add_argument("--noise", type=noise_list, default=(0.0, 0.003, 0.01), metavar="S,S,...",
+                    help="noise sigmas in length units, >= 0, comma-separated (default 0,0.003,0.01)")
+    st.add_argument("--seeds", type=positive_int, default=4, help="explorations per noise level, >= 1 (default 4)")
+    st.add_argument("--seed", type=seed, default=0,
+                    help="master seed >= 0: the explorations' seeds are spawned from it (default 0)")
+    st.add_argument("--steps", type=positive_int, default=40000, help="samples per exploration (default 40000)")
+    st.add_argument("--dt", type=horizon, default=0.001, help=f"sample interval, >= {MIN_T:g} (default 0.001)")
+    st.add_argument("--runs", type=int, choices=range(1, len(REGRASP_TURNS) + 2), default=1, metavar="R",
+                    help="grasps per exploration, 1, 2 or 3, as `nhgen explore --runs` (default 1)")
+    st.add_argument("--r", type=penalty_exponent, default=1.0, help="penalty exponent r >= 0 (default 1)")
+    _sweep_options(st, "run the explorations", "run every exploration")
+    st.add_argument("--chunk-size", type=positive_int, default=1, metavar="E",
+                    help="explorations per task, >= 1 (default 1); the table does not depend on it")
+    st.add_argument("--turned-dir", type=output_dir, default=None, metavar="DIR",
+                    help="where --runs 2|3 generate the turned object's kernels (default: a temporary folder, "
+                         "removed at the end); on a remote cluster a folder every worker reads at the same path")
+    st.add_argument("--out", default="study.csv", metavar="FILE", type=study_file,
+                    help="result table, .csv or .json (default study.csv)")
+    st.add_argument("--plot", metavar="FILE.png", type=plot_file,
+                    help="also plot the whole-sphere error against N, a line per lambda, a panel per noise level")
+    st.set_defaults(func=cmd_study)
     sm = sub.add_parser("simulate", parents=[shared["kernels"], shared["quiet"]],
                         help="time-step a contact_dynamics spec's task through its friction LCP",
                         formatter_class=argparse.RawDescriptionHelpFormatter,
