@@ -844,6 +844,14 @@ def study_file(text) -> str:
     return text
 
 
+def _study_sweep(args):
+    """The sweep options of ``study``: --serial, --workers, --scheduler, $NHGEN_SCHEDULER (its
+    --chunk-size counts explorations, not samples: run_study takes it apart)."""
+    from gen.sweep import SweepOptions
+
+    return SweepOptions(serial=args.serial, workers=args.workers, scheduler=args.scheduler)
+
+
 def cmd_study(args) -> int:
     import contextlib
     import tempfile
@@ -852,7 +860,7 @@ def cmd_study(args) -> int:
     from gen.reconstruct.study import StudyGrid, run_study, true_coefficients
     from gen.reconstruct.study_report import plot_study, progress_line, summary_lines, table_text
     from gen.spec import load_spec
-    from gen.sweep import SweepError, SweepOptions
+    from gen.sweep import SweepError
 
     outputs = [("--out", args.out)] + ([("--plot", args.plot)] if args.plot else [])
     for option, path in outputs:
@@ -866,7 +874,7 @@ def cmd_study(args) -> int:
         print(f"nhgen: --steps {args.steps} is fewer than 2 samples for each of the {args.runs} runs", file=sys.stderr)
         return EXIT_BAD_INPUT
     spec = load_spec(args.spec)
-    if spec.object.kind != "radial_harmonics" or len(spec.fingers) != 1:
+    if getattr(spec.object, "kind", None) != "radial_harmonics" or len(spec.fingers or ()) != 1:
         print(f"nhgen: {args.spec}: study needs a radial_harmonics object and one plane finger "
               "(like examples/harmonic_on_plane.yaml)", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -876,7 +884,7 @@ def cmd_study(args) -> int:
                    "coefficients": [[int(l), int(s), float(f)] for l, s, f in shape["coefficients"]]}
     grid = StudyGrid(noises=args.noise, seeds=args.seeds, degrees=args.degrees, lambdas=args.lambdas, steps=args.steps,
                      dt=args.dt, runs=args.runs, r=args.r, seed=args.seed)
-    sweep = SweepOptions(serial=args.serial, workers=args.workers, scheduler=args.scheduler)
+    sweep = _study_sweep(args)
     say = None if args.quiet else (lambda message: print(message, file=sys.stderr, flush=True))
     with contextlib.ExitStack() as stack:
         work = args.turned_dir or stack.enter_context(tempfile.TemporaryDirectory(prefix="nhgen-study-"))
