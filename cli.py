@@ -856,20 +856,12 @@ def cmd_study(args) -> int:
     import contextlib
     import tempfile
 
-    from gen.emit.write import atomic_path, same_file, write_file_atomic
+    from gen.emit.write import atomic_path, write_file_atomic
     from gen.reconstruct.study import StudyGrid, run_study, true_coefficients
     from gen.reconstruct.study_report import plot_study, progress_line, summary_lines, table_text
     from gen.spec import load_spec
     from gen.sweep import SweepError
 
-    outputs = [("--out", args.out)] + ([("--plot", args.plot)] if args.plot else [])
-    for option, path in outputs:
-        if same_file(path, args.spec):
-            print(f"nhgen: {option} {path} is the spec file itself; choose another output file", file=sys.stderr)
-            return EXIT_BAD_INPUT
-    if args.plot and same_file(args.plot, args.out):
-        print(f"nhgen: --out and --plot are the same file ({args.out})", file=sys.stderr)
-        return EXIT_BAD_INPUT
     if args.steps < 2 * args.runs:
         print(f"nhgen: --steps {args.steps} is fewer than 2 samples for each of the {args.runs} runs", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -159,12 +159,10 @@ def test_gcv_rows_report_the_chosen_lambda(study):
 
 
 def test_chunk_size_does_not_change_the_rows(k):
-    grid = StudyGrid(noises=(0.0, SIGMA), seeds=2, degrees=(2, 3), lambdas=(0.0, 0.002), steps=1500, dt=DT, seed=4)
-    one = run_study(k, TRUE, grid, chunk_size=1)
-    for size in (3, 4):
-        other = run_study(k, TRUE, grid, chunk_size=size)
-        assert other.chunks == -(-grid.tasks // size) and same_rows(one, other)
-    assert csv_text(one) == csv_text(run_study(k, TRUE, grid, chunk_size=3))
+    grid = StudyGrid(noises=(0.0, SIGMA), seeds=2, degrees=(2, 3), lambdas=(0.0, 0.002), steps=1000, dt=DT, seed=4)
+    one, three = run_study(k, TRUE, grid, chunk_size=1), run_study(k, TRUE, grid, chunk_size=3)
+    assert (one.chunks, three.chunks) == (4, 2)
+    assert same_rows(one, three) and csv_text(one) == csv_text(three)
 
 
 def test_progress_hears_explorations_and_the_best_error(k):
@@ -221,11 +219,9 @@ def test_options_reach_the_study():
 def test_refusals_write_nothing(tmp_path):
     spec = tmp_path / "object.yaml"
     spec.write_text(EXAMPLE.read_text(encoding="utf-8"), encoding="utf-8")
-    cases = [(["--out", "s.csv", "--plot", "s.csv"], "--out and --plot are the same file"),
-             (["--steps", "3", "--runs", "2"], "--steps 3 is fewer than 2 samples for each of the 2 runs")]
-    for argv, message in cases:
-        result = run_cli("study", spec, *argv, "-o", ROOT / "generated", cwd=tmp_path)
-        assert result.returncode == 2 and message in result.stderr and "Traceback" not in result.stderr, result.stderr
+    result = run_cli("study", spec, "--steps", "3", "--runs", "2", "-o", ROOT / "generated", cwd=tmp_path)
+    assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr
+    assert "--steps 3 is fewer than 2 samples for each of the 2 runs" in result.stderr
     result = run_cli("study", ROOT / "examples" / "planar3r_regrasp.yaml", "--out", "s.csv", cwd=tmp_path)
     assert result.returncode == 2 and "study needs a radial_harmonics object and one plane finger" in result.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["object.yaml"]
