@@ -9,5 +9,8 @@ Run-time code only — numpy/scipy, no sympy (like :mod:`gen.planners`):
   spec and kernels for a regrasp run (that generation, the simulator's, imports sympy);
 - :mod:`.reckon` — dead reckoning of the object's pose, body-frame points, (u, v, ρ);
 - :mod:`.fit` — the regularised least-squares fit (stacked lstsq; λ by GCV);
-- :mod:`.spec` — the fitted object as a ``radial_harmonics`` spec; :mod:`.plot` — Fig. 4.
+- :mod:`.spec` — the fitted object as a ``radial_harmonics`` spec; :mod:`.plot` — Fig. 4;
+- :mod:`.study` — explore + fit over (noise, seed) × (N, λ) on :mod:`gen.sweep`, measured
+  against the true object (``nhgen study``); :mod:`.study_report` — its table, summary and
+  plot; :mod:`.blas` — one OpenBLAS thread for a chunk's linear algebra.
 """
