@@ -173,6 +173,23 @@ def test_progress_hears_explorations_and_the_best_error(k):
     assert heard == [(1, errors[0]), (2, min(errors))]
 
 
+def test_a_fit_the_data_cannot_determine_is_a_row_with_its_reason(k):
+    """400 samples cannot determine the 100 coefficients of N = 9 on one grasp's patch: that
+    row keeps its keys, has no numbers and says why; the study goes on, and the best (N, λ)
+    and the summary skip and count it."""
+    from gen.reconstruct.study_report import best, summary_lines
+
+    grid = StudyGrid(noises=(0.0,), seeds=1, degrees=(2, 9), lambdas=(0.0,), steps=400, dt=DT)
+    result = run_study(k, TRUE, grid)
+    ok, failed = result.rows
+    assert ok.values and not ok.note
+    assert failed.degree == 9 and failed.values == {} and failed.points == 400
+    assert "degenerate coverage" in failed.note or "too few points" in failed.note
+    assert ",,,,,,," in csv_text(result).splitlines()[2]  # the failed row's numbers are empty fields
+    assert best(result)[0]["degree"] == 2 and best(result)[0]["sphere_rms"] == ok.values["sphere_rms"]
+    assert summary_lines(result)[-1] == "1 of 2 fits failed (the table's note says why): degenerate coverage at N = 9"
+
+
 # ---------------------------------------------------------------- the command line (in-process parsing)
 
 

@@ -121,9 +121,11 @@ def summary_lines(study) -> list[str]:
                                                    for lam in grid.lambdas))
     failed = [r for r in study.rows if r.note]
     if failed:
-        kinds = sorted({r.note.split(";")[0] for r in failed})
-        lines.append(f"{len(failed)} of {len(study.rows)} fits failed: " + " | ".join(kinds[:4])
-                     + (f" and {len(kinds) - 4} more" if len(kinds) > 4 else ""))
+        reasons = {}  # the reason's head ("degenerate coverage", "exploration failed") → the N it hit
+        for r in failed:
+            reasons.setdefault(r.note.split(":")[0], set()).add(r.degree)
+        lines.append(f"{len(failed)} of {len(study.rows)} fits failed (the table's note says why): "
+                     + "; ".join(f"{why} at N = {', '.join(map(str, sorted(Ns)))}" for why, Ns in reasons.items()))
     return lines
 
 
