@@ -41,7 +41,7 @@ from .reckon import dead_reckon
 from .rotate import _nodes
 
 __all__ = ["StudyGrid", "Exploration", "StudyChunk", "Row", "exploration_seeds", "explorations", "true_coefficients",
-           "measure", "study_chunk", "run_study", "Study"]
+           "sphere_rms", "measure", "study_chunk", "run_study", "Study"]
 
 
 @dataclass(frozen=True)
@@ -150,13 +150,10 @@ def measure(F, truth: dict) -> dict:
             "lambda_used": float(F.lam), "dof": float(F.dof)}
 
 
-MEASURES = ("coef_max", "coef_rms", "sphere_rms", "residual_rms", "lambda_used", "dof")
-
-
 @dataclass(frozen=True)
 class Row:
     """One fit of one exploration: the exploration's keys, N and the λ asked for (a number or
-    "gcv"), the :func:`measure` numbers (None when the fit failed), the exploration's size and
+    "gcv"), the :func:`measure` numbers (empty when the fit failed), the exploration's size and
     coverage, and ``note`` (why the fit or the exploration failed; "" when it did not)."""
 
     noise: float
