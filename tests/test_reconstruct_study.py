@@ -435,14 +435,18 @@ def test_study_with_no_scheduler_fails_clearly(tmp_path):
 @pytest.mark.slow
 def test_ctrl_c_mid_study_leaves_no_output_and_no_process(tmp_path):
     out, plot = tmp_path / "study.csv", tmp_path / "study.png"
-    mark, env = marked_env()
+    scratch = tmp_path.parent / f"{tmp_path.name}-tmp"  # the child's TMPDIR: where the turned kernels go
+    scratch.mkdir()
+    mark, env = marked_env(TMPDIR=str(scratch))
     child = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "study", str(EXAMPLE), "--runs", "2", "--steps", "20000",
                               "--seeds", "6", "--noise", "0.003", "--degrees", "2,4", "--workers", "2",
                               "-o", str(ROOT / "generated"), "--out", str(out), "--plot", str(plot)],
                              cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              start_new_session=True)  # its own process group, as a terminal's job
+    said = []
     try:
         for line in child.stderr:  # wait until the first exploration has come back from the cluster
+            said.append(line)
             if line.startswith("study: 1/6 explorations"):
                 break
         os.killpg(child.pid, signal.SIGINT)  # Ctrl-C reaches the whole group, workers included
@@ -453,7 +457,10 @@ def test_ctrl_c_mid_study_leaves_no_output_and_no_process(tmp_path):
             child.wait()
     assert child.returncode == 130, err
     assert "interrupted" in err
-    assert list(tmp_path.iterdir()) == []  # no table, no plot, no temporary file, no turned kernels
+    assert list(tmp_path.iterdir()) == []  # no table, no plot, no temporary file
+    work = [line for line in said if line.startswith("run 2: generating the kernels")]
+    assert work and f"(numpy, in {scratch}{os.sep}nhgen-study-" in work[0], said  # they were generated there …
+    assert not [p for p in scratch.iterdir() if p.name.startswith("nhgen-study-")]  # … and are gone
     assert processes_with(mark) == []
 
 
