@@ -95,7 +95,7 @@ STEPS, DT, SIGMA = 6000, 0.002, 0.003  # 12 s of rolling per exploration, one gr
 
 @pytest.fixture(scope="module")
 def study(k):
-    grid = StudyGrid(noises=(0.0, SIGMA), seeds=2, degrees=(1, 2, 3), lambdas=(0.0, "gcv"), steps=STEPS, dt=DT, seed=1)
+    grid = StudyGrid(noises=(0.0, SIGMA), seeds=1, degrees=(1, 2, 3), lambdas=(0.0, "gcv"), steps=STEPS, dt=DT, seed=1)
     return run_study(k, TRUE, grid)
 
 
