@@ -285,6 +285,17 @@ def _not_for_kind(spec, command) -> bool:
     return True
 
 
+def _not_explorable(spec, command) -> bool:
+    """True (after saying so) when ``spec`` is not a radial_harmonics object rolling on one
+    plane finger, the only system ``nhgen explore`` and ``nhgen study`` simulate (specs of
+    other kinds, e.g. a regrasp arm, have no object at all)."""
+    if getattr(spec.object, "kind", None) == "radial_harmonics" and len(spec.fingers or ()) == 1:
+        return False
+    print(f"nhgen: {spec.path}: {command} needs a radial_harmonics object and one plane finger "
+          "(like examples/harmonic_on_plane.yaml)", file=sys.stderr)
+    return True
+
+
 def _choose_method(args, spec, folder, k):
     """The planner to run, or None (after saying why the asked-for one does not apply)."""
     from gen.planners.registry import choose
@@ -659,9 +670,7 @@ def cmd_explore(args) -> int:
         print(f"nhgen: --out {args.out} is the spec file itself; choose another output file", file=sys.stderr)
         return EXIT_BAD_INPUT
     spec = load_spec(args.spec)
-    if spec.object.kind != "radial_harmonics" or len(spec.fingers) != 1:
-        print(f"nhgen: {args.spec}: explore needs a radial_harmonics object and one plane finger "
-              "(like examples/harmonic_on_plane.yaml)", file=sys.stderr)
+    if _not_explorable(spec, "explore"):
         return EXIT_BAD_INPUT
     if args.steps < 2 * args.runs:
         print(f"nhgen: --steps {args.steps} is fewer than 2 samples for each of the {args.runs} runs", file=sys.stderr)
@@ -866,9 +875,7 @@ def cmd_study(args) -> int:
         print(f"nhgen: --steps {args.steps} is fewer than 2 samples for each of the {args.runs} runs", file=sys.stderr)
         return EXIT_BAD_INPUT
     spec = load_spec(args.spec)
-    if getattr(spec.object, "kind", None) != "radial_harmonics" or len(spec.fingers or ()) != 1:
-        print(f"nhgen: {args.spec}: study needs a radial_harmonics object and one plane finger "
-              "(like examples/harmonic_on_plane.yaml)", file=sys.stderr)
+    if _not_explorable(spec, "study"):
         return EXIT_BAD_INPUT
     _, k = _kernels_for(spec, args.spec, args.output, args.quiet, args.kernels)
     shape = spec.object.shape

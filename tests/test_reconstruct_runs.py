@@ -170,6 +170,19 @@ def test_explore_refuses_bad_runs(tmp_path, argv, message):
     assert not (tmp_path / "d.npz").exists()
 
 
+@pytest.mark.parametrize("example", ["planar3r_regrasp", "sphere_on_sphere"])
+def test_explore_refuses_a_spec_it_cannot_roll(tmp_path, example):
+    """A spec with no object (a regrasp arm) or with the wrong surfaces is refused by name,
+    not by a traceback."""
+    from conftest import run_cli
+
+    spec = ROOT / "examples" / f"{example}.yaml"
+    result = run_cli("explore", spec, "--out", tmp_path / "d.npz", cwd=tmp_path)
+    assert result.returncode == 2, result.stderr
+    assert f"{spec}: explore needs a radial_harmonics object and one plane finger" in result.stderr
+    assert "Traceback" not in result.stderr and not (tmp_path / "d.npz").exists()
+
+
 @pytest.fixture(scope="module")
 def turned(tmp_path_factory):
     """The seed's object turned 90° about its body x axis (the CLI's run 2), generated (~10 s)."""

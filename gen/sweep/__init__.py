@@ -1,8 +1,9 @@
 """Sweeps at scale: a function over chunks of samples or seeds, mapped with dask.distributed.
 
 One layer for every embarrassingly parallel sweep of the planners (today: SKIP's Algorithm
-1 sampling and checking in :mod:`gen.planners.skip`, and the throw kind's seeded timing-noise
-trials in :mod:`gen.planners.throw`):
+1 sampling and checking in :mod:`gen.planners.skip`, the throw kind's seeded timing-noise
+trials in :mod:`gen.planners.throw`, and the reconstruction study's explorations over
+(noise, seed) in :mod:`gen.reconstruct.study`):
 
 - :mod:`gen.sweep.stream` — the seeded sample stream, defined per sample index: blocks of
   :data:`BLOCK` samples seeded by ``numpy.random.SeedSequence(seed).spawn``; a chunk is a run
