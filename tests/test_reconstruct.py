@@ -205,6 +205,31 @@ def test_dead_reckoned_points_match_truth_without_noise(kernels):
     assert points.drift["orientation_rad_max"] < 1e-5
 
 
+def test_origin_steps_are_heuns_rule_written_out():
+    """The reckoned origin's affine steps equal Heun's predictor and corrector on
+    ȯ = ċ₁ + ω × (o − c₁), written out here sample by sample on random data, and the
+    orientation is the product of the midpoint exponentials."""
+    from gen.reconstruct.geometry import expm_so3
+    from gen.reconstruct.reckon import _integrate
+
+    rng = np.random.default_rng(7)
+    K = 2000
+    t = np.cumsum(rng.uniform(0.0005, 0.0015, K))
+    c, omega, cdot = (rng.normal(size=(K, 3)) for _ in range(3))
+    p0 = np.array([0.1, -0.2, 0.3])
+    R, o = _integrate(t, c, omega, cdot, np.eye(3), p0)
+    o_ref, R_ref = p0.copy(), np.eye(3)
+    for i in range(K - 1):
+        h = t[i + 1] - t[i]
+        k1 = cdot[i] + np.cross(omega[i], o_ref - c[i])
+        k2 = cdot[i + 1] + np.cross(omega[i + 1], o_ref + h * k1 - c[i + 1])
+        o_ref = o_ref + 0.5 * h * (k1 + k2)
+        R_ref = expm_so3(0.5 * h * (omega[i] + omega[i + 1])) @ R_ref
+        if i % 499 == 0 or i == K - 2:
+            assert np.allclose(o[i + 1], o_ref, rtol=0, atol=1e-13), i
+            assert np.allclose(R[i + 1], R_ref, rtol=0, atol=1e-13), i
+
+
 def _fibonacci(n):
     """n nearly equally spaced unit directions (the Fibonacci lattice), (n, 3)."""
     i = np.arange(n) + 0.5

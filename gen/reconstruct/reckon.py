@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import expm_so3, rotation_angle, spherical
+from .geometry import expm_so3, hat, rotation_angle, spherical
 
 
 @dataclass
@@ -40,19 +40,28 @@ class BodyPoints:
 
 
 def _integrate(t, c, omega, cdot, R0, p0):
-    """``(R, o)`` (K, 3, 3), (K, 3) of one run from its initial pose (R0, p0): the module's rules."""
+    """``(R, o)`` (K, 3, 3), (K, 3) of one run from its initial pose (R0, p0): the module's rules.
+
+    ȯ = W o + b (W = ω̂, b = ċ₁ − ω × c₁) is linear in o, so Heun's step is the affine map
+    ``o⁺ = A o + d`` with ``A = 1 + h/2 (W + W⁺ + h W⁺ W)``, ``d = h/2 (b + b⁺ + h W⁺ b)``:
+    the maps are built for all samples at once and only their composition is sequential
+    (the same rule as predictor and corrector written out, without a cross product per
+    sample, which made this loop half of an exploration's cost)."""
     K = len(t)
     R = np.empty((K, 3, 3))
     o = np.empty((K, 3))
     R[0], o[0] = R0, p0
     dt = np.diff(t)
     steps = expm_so3(0.5 * (omega[1:] + omega[:-1]) * dt[:, None])
+    W = hat(omega)
+    b = cdot - np.cross(omega, c)
+    h = dt[:, None, None]
+    Wnext_W = W[1:] @ W[:-1]
+    A = np.eye(3) + 0.5 * h * (W[:-1] + W[1:] + h * Wnext_W)
+    d = 0.5 * dt[:, None] * (b[:-1] + b[1:] + dt[:, None] * np.einsum("kij,kj->ki", W[1:], b[:-1]))
     for i in range(K - 1):
         R[i + 1] = steps[i] @ R[i]
-        k1 = cdot[i] + np.cross(omega[i], o[i] - c[i])
-        guess = o[i] + dt[i] * k1
-        k2 = cdot[i + 1] + np.cross(omega[i + 1], guess - c[i + 1])
-        o[i + 1] = o[i] + 0.5 * dt[i] * (k1 + k2)
+        o[i + 1] = A[i] @ o[i] + d[i]
     return R, o
 
 
