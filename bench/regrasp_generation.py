@@ -53,7 +53,7 @@ if r.preset is not None:
     arm = getattr(presets, r.preset)(gravity=r.gravity)
     rows, _ = getattr(presets, r.preset + "_rows")()
     stage("arm")
-    motion = spatial_regrasp_motion(arm, r.task, dh_chain_points(rows, arm), **r.options)
+    motion = spatial_regrasp_motion(arm, r.task, dh_chain_points(rows, arm), rows=rows, **r.options)
     stage("motion")
     module = spatial_regrasp_module(spec.name, motion)
 else:

@@ -97,7 +97,7 @@ def _spatial_regrasp_module(spec, say):
         say("deriving the dynamics of the spec's 6-axis DH arm")
         rows, arm = _dh_spec_arm(spec)
     say("building the spatial regrasp motion and its constraints")
-    motion = spatial_regrasp_motion(arm, r.task, dh_chain_points(rows, arm), **r.options)
+    motion = spatial_regrasp_motion(arm, r.task, dh_chain_points(rows, arm), rows=rows, **r.options)
     try:
         return spatial_regrasp_module(spec.name, motion, spec_hash(spec.source_text), spec.description or None), ()
     except NameClash as clash:

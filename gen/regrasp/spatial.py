@@ -3,8 +3,8 @@
 
     from gen.dynamics.presets import puma560, puma560_rows
     from gen.regrasp.spatial import SpatialRegraspTask, dh_chain_points, spatial_regrasp_motion
-    arm = puma560()
-    motion = spatial_regrasp_motion(arm, SpatialRegraspTask(...), dh_chain_points(puma560_rows()[0], arm))
+    arm, (rows, _) = puma560(), puma560_rows()
+    motion = spatial_regrasp_motion(arm, SpatialRegraspTask(...), dh_chain_points(rows, arm), rows=rows)
 
 **The held bar.** The object (a bar or cylinder of the catalogue) lies in the jaws with its
 long axis along the tool's approach axis ``a = z_tool``, its centre ``hold`` ahead of the wrist
@@ -52,6 +52,7 @@ from dataclasses import dataclass
 
 import sympy
 
+from ..dynamics.newton_euler import dh_newton_euler_arm
 from ..spec.regrasp import SpatialRegraspTask, spatial_sigma_layout  # plain data
 from ..symbols import symbol
 from .motion import PhaseMotion, _Defs, _gravity, _param, _poly, _solve3, phase_polynomials
@@ -136,7 +137,9 @@ class SpatialRegraspMotion:
     ``bar``: ``centre``/``vel`` in flight at ``t_r + λ t_f``, ``axis`` (fixed), ``catch_centre``,
     ``catch_vel`` at ``t_g``, ``mass``, ``length``, ``radius``, ``width``, ``I_t``/``I_a``
     (transverse and axial inertia about the centre), ``hold``, ``shift``; ``chain``: the
-    skeleton's points as functions of ``arm.q``."""
+    skeleton's points as functions of ``arm.q``; ``dynamics``: the arm's
+    :class:`gen.dynamics.newton_euler.NewtonEulerArm` (from its DH rows) or None (the torques
+    then come from the arm's expanded M, C, G)."""
 
     arm: object
     task: SpatialRegraspTask
@@ -159,6 +162,7 @@ class SpatialRegraspMotion:
     t_s: sympy.Symbol
     options: dict
     phase_hands: tuple = ()
+    dynamics: object = None
 
     @property
     def t_g(self):
@@ -168,12 +172,15 @@ class SpatialRegraspMotion:
         return tuple(s.name for s in self.sigma)
 
 
-def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, release_degree: int = 5,
+def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, rows=None, release_degree: int = 5,
                            intercept_degree: int = 4, gravity: float = 9.81) -> SpatialRegraspMotion:
     """The regrasp motion of a 6-axis arm with a spherical wrist (``arm``:
     :class:`gen.dynamics.ArmDynamics` from :func:`gen.dynamics.dh_arm` or
     :func:`gen.dynamics.presets.puma560`; gravity along −z) as definitions in (λ, σ, p).
-    ``chain``: the skeleton (:func:`dh_chain_points`). ValueError for an arm without a spherical
+    ``chain``: the skeleton (:func:`dh_chain_points`); ``rows``: the DH rows ``arm`` was built from,
+    so that the phases' torques come from the recursive Newton–Euler algorithm
+    (:mod:`gen.dynamics.newton_euler`, a few hundred operations a phase) rather than from the
+    arm's expanded ``M q̈ + C q̇ + G`` (tens of thousands). ValueError for an arm without a spherical
     wrist (:func:`gen.regrasp.wrist.spherical_wrist`) or an object other than a bar or cylinder."""
     W = spherical_wrist(arm)
     if release_degree < 3 or intercept_degree < 4:
@@ -339,6 +346,7 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, release_degr
              "mass": m_o, "length": L_o, "radius": r_o, "width": w_o, "I_t": I_t, "I_a": I_a,
              "hold": hold, "shift": shift, "shape": obj.shape},
         chain=tuple(chain), g=g, t_r=t_r, t_f=t_f, t_s=t_s,
+        dynamics=None if rows is None else dh_newton_euler_arm(rows, arm),
         options={"release_degree": release_degree, "intercept_degree": intercept_degree, "object": obj.shape,
                  "arm": "spatial", "limits": lim},
     )

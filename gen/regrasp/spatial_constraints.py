@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import sympy
 
+from ..dynamics.newton_euler import Body, inverse_dynamics
 from ..ir import (AUXILIARY, Argument, Kernel, KernelModule, ModuleMetadata, column, parameter_argument,
                   prune_definitions)
 from ..symbols import symbol
@@ -79,13 +80,29 @@ def payload_torque(motion: SpatialRegraspMotion, hand, offset) -> list:
             + sympy.Add(*[J[3 + i, j].xreplace(sub) * Mw[i] for i in range(3)]) for j in range(arm.n)]
 
 
-def phase_torques(motion: SpatialRegraspMotion):
+def held_bar(motion: SpatialRegraspMotion, offset):
+    """The bar held at ``offset`` along the approach axis as a body of the last link: mass
+    ``m_o``, centre ``(0, 0, offset)`` in the tool frame (frame 6, whose z is the approach
+    axis), inertia ``diag(I_t, I_t, I_a)`` about its centre."""
+    bar = motion.bar
+    return Body(bar["mass"], (sympy.S.Zero, sympy.S.Zero, offset), sympy.diag(bar["I_t"], bar["I_t"], bar["I_a"]))
+
+
+def phase_torques(motion: SpatialRegraspMotion, define=None):
     """``[τ_release, τ_intercept, τ_stop]`` (6-lists): the bar held at ``hold`` while released,
-    free while intercepted, held at ``hold + shift`` while stopping."""
+    free while intercepted, held at ``hold + shift`` while stopping. With the arm's DH rows
+    (``motion.dynamics``) by the recursive Newton–Euler algorithm, the bar a body of link 6,
+    its intermediates passed to ``define(name, expr)`` (prefixes ``ner_``, ``nei_``, ``nes_``);
+    else ``M q̈ + C q̇ + G + Γ`` plus :func:`payload_torque`."""
     arm, bar = motion.arm, motion.bar
     out = []
     for phase, hand, offset in zip(motion.phases, motion.phase_hands,
                                    (bar["hold"], None, bar["hold"] + bar["shift"])):
+        if motion.dynamics is not None:
+            payload = () if offset is None else (held_bar(motion, offset),)
+            out.append(inverse_dynamics(motion.dynamics, phase.q, phase.qd, phase.qdd, define=define,
+                                        prefix=f"ne{phase.name[0]}_", payload=payload))
+            continue
         tau = list(arm_inverse_dynamics(arm, phase.q, phase.qd, phase.qdd))
         if offset is not None:
             tau = [t + p for t, p in zip(tau, payload_torque(motion, hand, offset))]
@@ -179,17 +196,19 @@ def spatial_regrasp_constraints(motion: SpatialRegraspMotion):
     """``(ConstraintSet, hoisted)``: Ψ, ∂Ψ/∂λ and the definitions (the torques as
     ``tau_<phase>_<j>``, the clearance's projection parameters as ``clamp_<piece>``)."""
     definitions = list(motion.definitions)
+
+    def define(name, expr):
+        sym = symbol(name)
+        definitions.append((sym, expr))
+        return sym
+
     torques = []
-    for phase, tau in zip(motion.phases, phase_torques(motion)):
-        syms = []
-        for j in range(6):
-            sym = symbol(f"tau_{phase.name}_{j + 1}")
-            definitions.append((sym, tau[j]))
-            syms.append(sym)
-        torques.append(sympy.Matrix(syms))
-    n_motion = len(motion.definitions)
-    chain, reduced = shared_pieces(definitions[n_motion:], "tau_part")
-    definitions = definitions[:n_motion] + list(chain) + list(reduced)
+    for phase, tau in zip(motion.phases, phase_torques(motion, define)):
+        torques.append(sympy.Matrix([define(f"tau_{phase.name}_{j + 1}", tau[j]) for j in range(6)]))
+    if motion.dynamics is None:  # the expanded torques in CSE'd form (tau_part<k>); the recursion's already are
+        n_motion = len(motion.definitions)
+        chain, reduced = shared_pieces(definitions[n_motion:], "tau_part")
+        definitions[n_motion:] = list(chain) + list(reduced)
 
     def hoist(name):
         def make(expr):
