@@ -160,6 +160,11 @@ class Kernel:
     for (λ along a motion, for one sample σ at a time); what depends only on the other
     arguments (and the parameters) can then be evaluated once per group of points (the C
     backend's nested entry). ``None``: :attr:`inner_arguments` infers them, ``()``: none.
+    ``shared_definitions``: the definitions are already in shared (CSE'd) form, so the emitter
+    takes them as statements as they are and runs its CSE over the output entries only
+    (:func:`gen.emit.statements.kernel_body`); a generator that builds its definitions as
+    small named pieces (the regrasp constraints) saves a CSE of thousands of statements per
+    kernel, and the same definition prints the same in every kernel.
     """
 
     name: str
@@ -172,6 +177,7 @@ class Kernel:
     select: tuple | None = None
     checks_domain: bool = False
     inner: tuple[str, ...] | None = None
+    shared_definitions: bool = False
 
     def __post_init__(self):
         object.__setattr__(self, "args", tuple(self.args))

@@ -98,8 +98,25 @@ def module_bodies(module: KernelModule):
     kernels that select columns of another have none). Backend-independent, so one
     generation computes them once and every backend prints them."""
     pool = ConstantPool()
-    bodies = {k.name: kernel_body(k, pool) for k in module.kernels if k.select is None}
+    memo: dict = {}  # constant hoisting, shared: the kernels of a module repeat definitions
+    bodies = {k.name: kernel_body(k, pool, memo) for k in module.kernels if k.select is None}
     return pool, bodies
+
+
+class _MemoPrinter:
+    """``doprint`` of one backend's printer, memoised by expression: kernels that share their
+    definitions (``Kernel.shared_definitions``) print each one once. The printers are pure
+    functions of the expression (hoisted bodies hold no Floats, so equal means identical)."""
+
+    def __init__(self, printer):
+        self._printer = printer
+        self._memo: dict = {}
+
+    def doprint(self, expr):
+        text = self._memo.get(expr)
+        if text is None:
+            text = self._memo[expr] = self._printer.doprint(expr)
+        return text
 
 
 def _kernel_context(kernel, bodies, printer):
@@ -215,12 +232,12 @@ def render_files(module: KernelModule, backend, bodies=None) -> dict[str, str]:
     """``{file name: text}`` of ``module`` for ``backend`` (a name or a Backend); deterministic.
     ``bodies``: :func:`module_bodies` of ``module`` when the caller renders several backends."""
     backend = _backend(backend)
-    printer = backend.printer()
+    printer = _MemoPrinter(backend.printer())
     pool, bodies = bodies if bodies is not None else module_bodies(module)
     kernels = [_kernel_context(k, bodies, printer) for k in module.kernels]
     uses = {}
     for other in backend.uses:  # backends whose templates this one includes (c includes numpy)
-        other_printer = _backend(other).printer()
+        other_printer = _MemoPrinter(_backend(other).printer())
         uses[other] = {"kernels": [_kernel_context(k, bodies, other_printer) for k in module.kernels],
                        "constants": pool.items(), "options": _backend(other).options}
     literals = {

@@ -86,17 +86,29 @@ def _dependency_order(statements):
     return ordered
 
 
-def kernel_body(kernel: Kernel, pool: ConstantPool) -> KernelBody:
+def kernel_body(kernel: Kernel, pool: ConstantPool, memo: dict | None = None) -> KernelBody:
     """One CSE over the definitions and the outputs together; the temporaries and the named
-    definitions are then ordered so that each comes after what it uses."""
+    definitions are then ordered so that each comes after what it uses. A kernel with
+    ``shared_definitions`` keeps its definitions as they are (in their order, constants
+    hoisted) and CSEs its outputs only, the temporaries after the definitions.
+
+    ``memo``: a constant-hoisting memo shared by the kernels of one module (the same pool), or
+    None for one per kernel; it is used only for kernels without Floats."""
     temps = sympy.numbered_symbols("_t", real=True)
     names = [name for name, _ in kernel.definitions]
     values = [sympy.sympify(v) for _, v in kernel.definitions]
     entries = [sympy.sympify(e) for e in kernel.entries()]
     # sympy < 1.13 has Float(2.0) == 2, so a memo would mix up 2*x and 2.0*x; no Floats, no risk
-    memo = None if any(e.has(sympy.Float) for e in values + entries) else {}
+    if any(e.has(sympy.Float) for e in values + entries):
+        memo = None
+    elif memo is None:
+        memo = {}
     values = [hoist_constants(v, pool, memo) for v in values]
     entries = [hoist_constants(e, pool, memo) for e in entries]
+    if kernel.shared_definitions:
+        replacements, reduced = sympy.cse(entries, symbols=temps, order="canonical")
+        statements = list(zip(names, values)) + list(replacements)
+        return KernelBody(kernel, tuple(statements), tuple(reduced))
     replacements, reduced = sympy.cse(values + entries, symbols=temps, order="canonical")
     statements = _dependency_order(list(replacements) + list(zip(names, reduced[:len(values)])))
     reduced = reduced[len(values):]

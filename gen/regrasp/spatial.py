@@ -95,7 +95,9 @@ def dh_chain_points(rows, arm):
 class HandState:
     """The hand at a phase instant, as definition symbols: ``q, qd, qdd`` (6), wrist centre
     ``w``, approach axis ``a``, jaw axis ``x``, velocity ``v`` of ``w``, angular velocity
-    ``omega``, accelerations ``acc`` (of w) and ``alpha`` (angular); all 3-tuples but q's."""
+    ``omega``, accelerations ``acc`` (of w) and ``alpha`` (angular); all 3-tuples but q's;
+    ``skeleton``: the arm's skeleton points (``motion.chain``) at ``q`` as definition 3-tuples
+    (a phase's hand only; ``()`` at the release and catch ends)."""
 
     q: tuple
     qd: tuple
@@ -107,6 +109,7 @@ class HandState:
     omega: tuple
     acc: tuple
     alpha: tuple
+    skeleton: tuple = ()
 
     def point_velocity(self, offset):
         """Velocity of the hand point ``w + offset`` (offset a 3-tuple)."""
@@ -292,7 +295,7 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, rows=None, r
 
     jdv, jdw = jdot_qd(Jv_all, arm.qd), jdot_qd(Jw_all, arm.qd)
 
-    def hand(prefix, q, qd, qdd):
+    def hand(prefix, q, qd, qdd, skeleton=False):
         sub = dict(zip(q_sym, q))
         sub.update(zip(arm.qd, qd))
         wc = D.vector(f"{prefix}w", [fk[i, 3].xreplace(sub) for i in range(3)])
@@ -306,7 +309,12 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, rows=None, r
                                         + jdv[i].xreplace(sub) for i in range(3)])
         alp = D.vector(f"{prefix}alp", [sympy.Add(*[Jw_all[i, j].xreplace(sub) * qdd[j] for j in range(n)])
                                         + jdw[i].xreplace(sub) for i in range(3)])
-        return HandState(tuple(q), tuple(qd), tuple(qdd), wc, ax, xx, vel, om, acc, alp)
+        # the skeleton's points once per phase (the clearance's distances, their ∂/∂λ and the
+        # plotted skeleton read them), not inlined into each distance
+        points = tuple(tuple(c if c.is_Atom else D.add(f"{prefix}k{j}_{i + 1}", c)
+                             for i, c in enumerate(sympy.sympify(e).xreplace(sub) for e in pt))
+                       for j, pt in enumerate(chain)) if skeleton else ()
+        return HandState(tuple(q), tuple(qd), tuple(qdd), wc, ax, xx, vel, om, acc, alp, points)
 
     def end_state(prefix, coeffs, T):
         qe = D.vector(f"{prefix}q", [_poly(c, one, 0) for c in coeffs])
@@ -334,7 +342,7 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, rows=None, r
         qs = [D.vector(f"{prefix}q{'d' * order}_", [_poly(c, lam, order) / T ** order for c in coeffs])
               for order in range(4)]
         phases.append(PhaseMotion(name, start, T, *qs))
-    phase_hands = tuple(hand(f"h{ph.name[0]}_", ph.q, ph.qd, ph.qdd) for ph in phases)
+    phase_hands = tuple(hand(f"h{ph.name[0]}_", ph.q, ph.qd, ph.qdd, skeleton=True) for ph in phases)
 
     return SpatialRegraspMotion(
         arm=arm, task=task, wrist=W, lam=lam, sigma=sigma, sigma_doc=sigma_doc, params=params,

@@ -11,7 +11,8 @@ Every component is dimensionless and ≤ 0 when satisfied:
   ``(floor + r_o − z_end)/(L_o + 2 r_o)``; ``hand_floor``: the wrist centre above the floor.
 - the interception (the bar in flight): ``clear_seg<j>_pt<k>``:
   ``((R + h/2)² − d²)/(L_o + 2 r_o)²`` with ``d`` the distance of the bar's sample point k to
-  link segment j (:func:`gen.regrasp.geometry.point_segment_distance2` in 3-D),
+  link segment j (:class:`Distances`: the point–segment distance of
+  :func:`gen.regrasp.geometry.point_segment_distance2` in 3-D, as definitions),
   ``R = r_o + r_link + clearance`` and ``h = L_o/bar_points``. The samples sit at
   ``−L/2 + h (k + ½)`` along the axis, so every point of the bar's segment is within ``h/2`` of
   one, and ``d_k ≥ R + h/2`` for all k implies a segment–segment distance ``≥ R`` — a
@@ -41,7 +42,7 @@ from ..ir import (AUXILIARY, Argument, Kernel, KernelModule, ModuleMetadata, col
                   prune_definitions)
 from ..symbols import symbol
 from .constraints import EPS_SPEED2, constraint_set, limit_constraints, module_constants, shared_pieces
-from .geometry import point_segment_distance2
+from .geometry import EPS_SEGMENT, clamp01
 from .spatial import SpatialRegraspMotion, _cross, _dot
 
 
@@ -120,15 +121,50 @@ def bar_samples(motion, centre, axis):
 
 def link_segments(motion, hand):
     """``[(name, a, b)]``: the skeleton's segments at the hand's joints and the hand's capsule."""
-    sub = dict(zip(motion.arm.q, hand.q))
-    points = [tuple(sympy.sympify(c).xreplace(sub) for c in p) for p in motion.chain]
+    points = hand.skeleton
     segs = [(f"seg{j + 1}", points[j], points[j + 1]) for j in range(len(points) - 1)]
     palm = motion.options["limits"]["palm"]
     segs.append(("hand", hand.w, tuple(hand.w[i] + palm * hand.a[i] for i in range(3))))
     return segs
 
 
-def _phase_constraints(motion, phase, hand, torque, hoist):
+class Distances:
+    """The squared distances of the flying bar's samples to the link segments of one hand
+    state, as definitions made by ``define(name, expr) → symbol``: per segment ``seg_<name>_u``
+    (3, its direction ``b − a``) and ``seg_<name>_uu`` (``|u|² + ε``), per (segment, sample)
+    ``w_<tag>`` (3, ``p − a``), ``clamp_<tag>`` (the projection parameter ``w·u/uu``),
+    ``t_<tag>`` (it clamped to [0, 1]), ``e_<tag>`` (3, ``w − t u``) and ``dist2_<tag>``
+    (``|e|²``); tag ``<segment>_pt<k>``. Each piece is small, so
+    ∂/∂λ through them (:func:`gen.regrasp.constraints.lambda_derivative`) stays small too.
+    ``items()``: ``[(segment name, [d² symbol per sample])]``, segments in
+    :func:`link_segments` order."""
+
+    def __init__(self, motion, hand, define):
+        bar = motion.bar
+        samples = bar_samples(motion, bar["centre"], bar["axis"])
+        self._items = []
+        for name, a, b in link_segments(motion, hand):
+            u = _named(define, f"seg_{name}_u", [b[i] - a[i] for i in range(3)])
+            uu = define(f"seg_{name}_uu", _dot(u, u) + EPS_SEGMENT)
+            d2s = []
+            for k, p in enumerate(samples):
+                tag = f"{name}_pt{k + 1}"
+                w = _named(define, f"w_{tag}", [p[i] - a[i] for i in range(3)])
+                t = define(f"t_{tag}", clamp01(define(f"clamp_{tag}", _dot(w, u) / uu)))
+                e = _named(define, f"e_{tag}", [w[i] - t * u[i] for i in range(3)])
+                d2s.append(define(f"dist2_{tag}", _dot(e, e)))
+            self._items.append((name, d2s))
+
+    def items(self):
+        return list(self._items)
+
+
+def _named(define, prefix, exprs):
+    """``exprs`` (3) as definitions ``<prefix>1…3``; atoms (0, a symbol) stay as they are."""
+    return tuple(e if sympy.sympify(e).is_Atom else define(f"{prefix}{i + 1}", e) for i, e in enumerate(exprs))
+
+
+def _phase_constraints(motion, phase, hand, torque, distances):
     lim = motion.options["limits"]
     bar = motion.bar
     L, r_o = bar["length"], bar["radius"]
@@ -145,11 +181,9 @@ def _phase_constraints(motion, phase, hand, torque, hoist):
     if phase.name == "intercept":
         R = r_o + lim["link_radius"] + lim["clearance"]
         h = L / motion.task.bar_points
-        for name, a, b in link_segments(motion, hand):
-            for k, p in enumerate(bar_samples(motion, centre, axis)):
-                tag = f"{name}_pt{k + 1}"
-                d2 = point_segment_distance2(p, a, b, hoist(tag))
-                out.append((f"clear_{tag}", ((R + h / 2) ** 2 - d2) / scale ** 2))
+        for name, d2s in distances.items():
+            for k, d2 in enumerate(d2s):
+                out.append((f"clear_{name}_pt{k + 1}", ((R + h / 2) ** 2 - d2) / scale ** 2))
     return [(f"{phase.name}.{name}", e) for name, e in out]
 
 
@@ -193,8 +227,9 @@ def event_constraints(motion):
 
 
 def spatial_regrasp_constraints(motion: SpatialRegraspMotion):
-    """``(ConstraintSet, hoisted)``: Ψ, ∂Ψ/∂λ and the definitions (the torques as
-    ``tau_<phase>_<j>``, the clearance's projection parameters as ``clamp_<piece>``)."""
+    """``(ConstraintSet, Distances)``: Ψ, ∂Ψ/∂λ and the definitions (the recursion's
+    intermediates, the torques as ``tau_<phase>_<j>``, the clearance's pieces of
+    :class:`Distances`), and those distances (the ``clearance`` kernel reads them too)."""
     definitions = list(motion.definitions)
 
     def define(name, expr):
@@ -210,36 +245,26 @@ def spatial_regrasp_constraints(motion: SpatialRegraspMotion):
         chain, reduced = shared_pieces(definitions[n_motion:], "tau_part")
         definitions[n_motion:] = list(chain) + list(reduced)
 
-    def hoist(name):
-        def make(expr):
-            sym = symbol(f"clamp_{name}")
-            definitions.append((sym, expr))
-            return sym
-        return make
-
+    distances = Distances(motion, motion.phase_hands[1], define)  # the bar flies in the interception
     items = []
     for phase, hand, tau in zip(motion.phases, motion.phase_hands, torques):
-        items += _phase_constraints(motion, phase, hand, tau, hoist)
+        items += _phase_constraints(motion, phase, hand, tau, distances)
     items += event_constraints(motion)
-    return constraint_set(items, definitions, motion.lam, torques)
+    return constraint_set(items, definitions, motion.lam, torques), distances
 
 
-def link_gaps(motion, hand):
+def link_gaps(motion, distances: Distances):
     """Per segment (skeleton and hand), the sampled gap ``min_k d_k − r_o − r_link`` [m] to the
-    flying bar (a plotting output; the certified gap is ``h/2`` less). ``(definitions, gaps)``."""
+    flying bar (a plotting output; the certified gap is ``h/2`` less), from the constraints'
+    squared distances (:class:`Distances`; min as ``(a + b − |a − b|)/2``)."""
     lim, bar = motion.options["limits"], motion.bar
-    defs, gaps = [], []
-    for name, a, b in link_segments(motion, hand):
-        values = []
-        for k, p in enumerate(bar_samples(motion, bar["centre"], bar["axis"])):
-            sym = symbol(f"gap_{name}_{k + 1}_d2")
-            defs.append((sym, point_segment_distance2(p, a, b)))
-            values.append(sym)
+    gaps = []
+    for _, values in distances.items():
         m = values[0]
         for v in values[1:]:
             m = (m + v - sympy.Abs(m - v)) / 2
         gaps.append(sympy.sqrt(m) - bar["radius"] - lim["link_radius"])
-    return tuple(defs), gaps
+    return gaps
 
 
 def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: str = "0" * 64,
@@ -257,7 +282,7 @@ def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: s
     - ``skeleton(lam, sigma, p)`` → (..., 3, 3 (n_pts + 3)): per phase the skeleton's points, the
       hand's tip and the bar's ends (for plots)
     """
-    cs = spatial_regrasp_constraints(motion)
+    cs, distances = spatial_regrasp_constraints(motion)
     lam = Argument("lam", (motion.lam,), "normalised phase time λ in [0, 1], last axis (1): t = λ t_r in "
                    "the release phase, t = t_r + λ t_f in the interception, t = t_g + λ t_s in the stop", AUXILIARY)
     sigma = Argument("sigma", tuple(motion.sigma), "motion parameters σ, last axis ("
@@ -272,10 +297,10 @@ def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: s
         entries = list(entries)
         used = prune_definitions(tuple(defs) + tuple(extra_defs), entries, free)
         matrix = column(entries) if len(shape) == 1 else sympy.Matrix(shape[0], shape[1], entries)
-        return Kernel(kname, args, matrix, shape, output_name, doc, definitions=used)
+        return Kernel(kname, args, matrix, shape, output_name, doc, definitions=used, shared_definitions=True)
 
     lim = motion.options["limits"]
-    gap_defs, gaps = link_gaps(motion, motion.phase_hands[1])
+    gaps = link_gaps(motion, distances)
     effort = sympy.Add(*[T * sympy.Add(*[(tau[j] / lim["tau_max"][j]) ** 2 for j in range(6)])
                          for T, tau in ((motion.t_r, torques[0]), (motion.t_f, torques[1]), (motion.t_s, torques[2]))])
     R, C = motion.release, motion.catch
@@ -288,8 +313,7 @@ def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: s
         else:
             off = bar["hold"] if phase.name == "release" else bar["hold"] + bar["shift"]
             centre, axis = tuple(hand.w[i] + off * hand.a[i] for i in range(3)), hand.a
-        sub = dict(zip(motion.arm.q, hand.q))
-        row = [sympy.sympify(c).xreplace(sub) for pt in motion.chain for c in pt]
+        row = [c for pt in hand.skeleton for c in pt]
         row += [hand.w[i] + lim["palm"] * hand.a[i] for i in range(3)]
         for sign in (-1, 1):
             row += [centre[i] + sign * bar["length"] / 2 * axis[i] for i in range(3)]
@@ -328,7 +352,7 @@ def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: s
                "∫ Σ_j (τ_j/τ_max,j)² dt over [0, t_g + t_s]. Shape (..., 1)."),
         kernel("clearance", (lam, sigma, p), gaps, (len(gaps),), "gap",
                "Sampled gap [m] between each segment's capsule (skeleton, then the hand) and the flying bar's at "
-               f"t = t_r + λ t_f (min over the bar's samples minus both radii). Shape (..., {len(gaps)}).", gap_defs),
+               f"t = t_r + λ t_f (min over the bar's samples minus both radii). Shape (..., {len(gaps)})."),
         kernel("skeleton", (lam, sigma, p), [e for row in sk_rows for e in row], (3, 3 * (n_pts + 3)), "points",
                f"Per phase (rows: release, intercept, stop) the arm's skeleton points (x, y, z) × {n_pts} (base to "
                "wrist centre), the hand's tip (wrist centre + palm · a), and the bar's two ends, at the phase's "
