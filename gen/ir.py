@@ -164,7 +164,10 @@ class Kernel:
     takes them as statements as they are and runs its CSE over the output entries only
     (:func:`gen.emit.statements.kernel_body`); a generator that builds its definitions as
     small named pieces (the regrasp constraints) saves a CSE of thousands of statements per
-    kernel, and the same definition prints the same in every kernel.
+    kernel, and the same definition prints the same in every kernel. ``sorted_terms``: False
+    prints sums and products in sympy's own (canonical, deterministic) argument order instead
+    of sorting each one again (the printers' default order costs about half the printing time
+    of a kernel with thousands of statements).
     """
 
     name: str
@@ -178,6 +181,7 @@ class Kernel:
     checks_domain: bool = False
     inner: tuple[str, ...] | None = None
     shared_definitions: bool = False
+    sorted_terms: bool = True
 
     def __post_init__(self):
         object.__setattr__(self, "args", tuple(self.args))

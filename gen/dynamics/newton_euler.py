@@ -81,7 +81,7 @@ def dh_newton_euler_arm(rows, arm) -> NewtonEulerArm:
     by_name = {s.name: s for s in arm.params}
 
     def constant(name, value):
-        return by_name.get(name, sympy.nsimplify(value))
+        return by_name[name] if name in by_name else sympy.nsimplify(value)
 
     def required(name):
         if name not in by_name:
@@ -101,6 +101,11 @@ def dh_newton_euler_arm(rows, arm) -> NewtonEulerArm:
         inertia = sympy.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
         bodies.append(Body(required(f"m{i}"), com, inertia))
     return NewtonEulerArm(tuple(geometry), tuple(bodies), required("g"), arm.friction, tuple(arm.qd))
+
+
+def _is_signed_atom(e) -> bool:
+    """A number, a symbol or minus a symbol: not worth a definition."""
+    return e.is_Atom or (e.is_Mul and len(e.args) == 2 and e.args[0] is sympy.S.NegativeOne and e.args[1].is_Atom)
 
 
 def _cross(u, v):
@@ -127,7 +132,7 @@ def inverse_dynamics(ne: NewtonEulerArm, q, qd, qdd, *, define=None, prefix="ne_
         out = []
         for axis, e in zip("xyz", exprs):
             e = sympy.sympify(e)
-            out.append(e if (e.is_Atom or (-e).is_Atom) else define(f"{prefix}{name}_{axis}", e))
+            out.append(e if _is_signed_atom(e) else define(f"{prefix}{name}_{axis}", e))
         return tuple(out)
 
     zero = (sympy.S.Zero,) * 3

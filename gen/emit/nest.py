@@ -42,20 +42,21 @@ def split_body(body, inner_symbols, argument_symbols) -> NestSplit:
     argument entries keep that order)."""
     varying = set(inner_symbols)
     group, point = [], []
+    free = body.free_symbols  # memoised (gen.emit.statements.KernelBody): the renderer asks again
     for i, (name, expr) in enumerate(body.temporaries):
-        if expr.free_symbols & varying:
+        if free(expr) & varying:
             varying.add(name)
             point.append(i)
         else:
             group.append(i)
     group_outputs, point_outputs = [], []
     for i, expr in enumerate(body.outputs):
-        (point_outputs if expr.free_symbols & varying else group_outputs).append(i)
+        (point_outputs if free(expr) & varying else group_outputs).append(i)
     read = set()  # what the per-point part reads
     for i in point:
-        read |= body.temporaries[i][1].free_symbols
+        read |= free(body.temporaries[i][1])
     for i in point_outputs:
-        read |= body.outputs[i].free_symbols
+        read |= free(body.outputs[i])
     read -= varying
     group_names = [body.temporaries[i][0] for i in group]
     hoisted = [s for s in argument_symbols if s in read and s not in varying]

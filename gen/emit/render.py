@@ -99,24 +99,40 @@ def module_bodies(module: KernelModule):
     generation computes them once and every backend prints them."""
     pool = ConstantPool()
     memo: dict = {}  # constant hoisting, shared: the kernels of a module repeat definitions
-    bodies = {k.name: kernel_body(k, pool, memo) for k in module.kernels if k.select is None}
+    free: dict = {}  # and their statements' free symbols
+    bodies = {k.name: kernel_body(k, pool, memo, free) for k in module.kernels if k.select is None}
     return pool, bodies
 
 
 class _MemoPrinter:
     """``doprint`` of one backend's printer, memoised by expression: kernels that share their
     definitions (``Kernel.shared_definitions``) print each one once. The printers are pure
-    functions of the expression (hoisted bodies hold no Floats, so equal means identical)."""
+    functions of the expression (hoisted bodies hold no Floats, so equal means identical).
+    ``unsorted(expr)``: the same printer with ``order="none"`` (``Kernel.sorted_terms`` False:
+    sums and products in their arguments' canonical order, not sorted again)."""
 
-    def __init__(self, printer):
-        self._printer = printer
+    def __init__(self, factory):
+        self._factory = factory
+        self._printers: dict = {}
         self._memo: dict = {}
 
-    def doprint(self, expr):
-        text = self._memo.get(expr)
+    def _print(self, expr, order):
+        key = (expr, order)
+        text = self._memo.get(key)
         if text is None:
-            text = self._memo[expr] = self._printer.doprint(expr)
+            printer = self._printers.get(order)
+            if printer is None:
+                printer = self._printers[order] = self._factory()
+                if order is not None:
+                    printer._settings["order"] = order
+            text = self._memo[key] = printer.doprint(expr)
         return text
+
+    def doprint(self, expr):
+        return self._print(expr, None)
+
+    def unsorted(self, expr):
+        return self._print(expr, "none")
 
 
 def _kernel_context(kernel, bodies, printer):
@@ -141,11 +157,12 @@ def _kernel_context(kernel, bodies, printer):
         run = f"{columns[0]}:{columns[-1] + 1}" if columns == list(range(columns[0], columns[0] + len(columns))) else None
         return {**common, "select": {"source": kernel.select[0], "columns": columns, "slice": run}}
     body = bodies[kernel.name]
+    doprint = printer.doprint if kernel.sorted_terms else printer.unsorted
     used = set()
     for _, e in body.temporaries:
-        used |= e.free_symbols
+        used |= body.free_symbols(e)
     for e in body.outputs:
-        used |= e.free_symbols
+        used |= body.free_symbols(e)
     unpack = []
     for arg in kernel.args:
         for i, s in enumerate(arg.symbols):
@@ -157,8 +174,8 @@ def _kernel_context(kernel, bodies, printer):
         "shape_tuple": repr(tuple(kernel.shape)),
         "unpack": unpack,
         "nest": _nest_context(kernel, body),
-        "temporaries": [(local_name(t), printer.doprint(e)) for t, e in body.temporaries],
-        "outputs": [{"index": list(_index(kernel.shape, i)), "expr": printer.doprint(e)}
+        "temporaries": [(local_name(t), doprint(e)) for t, e in body.temporaries],
+        "outputs": [{"index": list(_index(kernel.shape, i)), "expr": doprint(e)}
                     for i, e in enumerate(body.outputs)],
         "select": None,
     }
@@ -174,14 +191,14 @@ def _nest_context(kernel, body):
     split = split_body(body, [s for a in inner for s in a.symbols], [s for a in kernel.args for s in a.symbols])
     group_used = set(split.hoisted)
     for i in split.group:
-        group_used |= body.temporaries[i][1].free_symbols
+        group_used |= body.free_symbols(body.temporaries[i][1])
     for i in split.group_outputs:
-        group_used |= body.outputs[i].free_symbols
+        group_used |= body.free_symbols(body.outputs[i])
     point_used = set()
     for i in split.point:
-        point_used |= body.temporaries[i][1].free_symbols
+        point_used |= body.free_symbols(body.temporaries[i][1])
     for i in split.point_outputs:
-        point_used |= body.outputs[i].free_symbols
+        point_used |= body.free_symbols(body.outputs[i])
 
     def entries(args, used):
         return [{"arg": a.name, "index": i, "name": local_name(s), "parameter": a.role == PARAMETER}
@@ -232,12 +249,12 @@ def render_files(module: KernelModule, backend, bodies=None) -> dict[str, str]:
     """``{file name: text}`` of ``module`` for ``backend`` (a name or a Backend); deterministic.
     ``bodies``: :func:`module_bodies` of ``module`` when the caller renders several backends."""
     backend = _backend(backend)
-    printer = _MemoPrinter(backend.printer())
+    printer = _MemoPrinter(backend.printer)
     pool, bodies = bodies if bodies is not None else module_bodies(module)
     kernels = [_kernel_context(k, bodies, printer) for k in module.kernels]
     uses = {}
     for other in backend.uses:  # backends whose templates this one includes (c includes numpy)
-        other_printer = _MemoPrinter(_backend(other).printer())
+        other_printer = _MemoPrinter(_backend(other).printer)
         uses[other] = {"kernels": [_kernel_context(k, bodies, other_printer) for k in module.kernels],
                        "constants": pool.items(), "options": _backend(other).options}
     literals = {

@@ -6,7 +6,7 @@ module level, so kernels never recompute them and printing is exact and determin
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import sympy
 
@@ -24,6 +24,17 @@ class KernelBody:
     kernel: Kernel
     temporaries: tuple[tuple[sympy.Symbol, sympy.Expr], ...]
     outputs: tuple[sympy.Expr, ...]
+    # expression → its free symbols, filled on demand by free_symbols(); one dict may serve
+    # all the bodies of a module (their statements repeat), never compared or printed
+    free_memo: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def free_symbols(self, expr) -> frozenset:
+        """``expr.free_symbols`` of one of the body's expressions, computed once (sympy walks
+        the tree at every call, and rendering asks for every statement several times)."""
+        hit = self.free_memo.get(expr)
+        if hit is None:
+            hit = self.free_memo[expr] = frozenset(expr.free_symbols)
+        return hit
 
 
 class ConstantPool:
@@ -60,9 +71,13 @@ def hoist_constants(expr: sympy.Expr, pool: ConstantPool, memo: dict | None = No
     elif not expr.args or not expr.free_symbols:
         out = expr
     elif isinstance(expr, sympy.Pow) and expr.exp.is_Rational:
-        out = expr.func(hoist_constants(expr.base, pool, memo), expr.exp)
+        base = hoist_constants(expr.base, pool, memo)
+        out = expr if base is expr.base else expr.func(base, expr.exp)
     else:
-        out = expr.func(*[hoist_constants(a, pool, memo) for a in expr.args])
+        args = [hoist_constants(a, pool, memo) for a in expr.args]
+        # nothing hoisted below: the expression itself (a rebuild would give an equal one, at the
+        # price of sympy's flattening and assumption queries on every node)
+        out = expr if all(a is b for a, b in zip(args, expr.args)) else expr.func(*args)
     if memo is not None:
         memo[expr] = out
     return out
@@ -86,14 +101,17 @@ def _dependency_order(statements):
     return ordered
 
 
-def kernel_body(kernel: Kernel, pool: ConstantPool, memo: dict | None = None) -> KernelBody:
+def kernel_body(kernel: Kernel, pool: ConstantPool, memo: dict | None = None,
+                free_memo: dict | None = None) -> KernelBody:
     """One CSE over the definitions and the outputs together; the temporaries and the named
     definitions are then ordered so that each comes after what it uses. A kernel with
     ``shared_definitions`` keeps its definitions as they are (in their order, constants
     hoisted) and CSEs its outputs only, the temporaries after the definitions.
 
     ``memo``: a constant-hoisting memo shared by the kernels of one module (the same pool), or
-    None for one per kernel; it is used only for kernels without Floats."""
+    None for one per kernel; it is used only for kernels without Floats. ``free_memo``: the
+    :attr:`KernelBody.free_memo` to share (None: the body's own)."""
+    free_memo = {} if free_memo is None else free_memo
     temps = sympy.numbered_symbols("_t", real=True)
     names = [name for name, _ in kernel.definitions]
     values = [sympy.sympify(v) for _, v in kernel.definitions]
@@ -108,8 +126,8 @@ def kernel_body(kernel: Kernel, pool: ConstantPool, memo: dict | None = None) ->
     if kernel.shared_definitions:
         replacements, reduced = sympy.cse(entries, symbols=temps, order="canonical")
         statements = list(zip(names, values)) + list(replacements)
-        return KernelBody(kernel, tuple(statements), tuple(reduced))
+        return KernelBody(kernel, tuple(statements), tuple(reduced), free_memo)
     replacements, reduced = sympy.cse(values + entries, symbols=temps, order="canonical")
     statements = _dependency_order(list(replacements) + list(zip(names, reduced[:len(values)])))
     reduced = reduced[len(values):]
-    return KernelBody(kernel, tuple(statements), tuple(reduced))
+    return KernelBody(kernel, tuple(statements), tuple(reduced), free_memo)

@@ -55,6 +55,7 @@ import sympy
 from ..dynamics.newton_euler import dh_newton_euler_arm
 from ..spec.regrasp import SpatialRegraspTask, spatial_sigma_layout  # plain data
 from ..symbols import symbol
+from .derivative import Differentiator
 from .motion import PhaseMotion, _Defs, _gravity, _param, _poly, _solve3, phase_polynomials
 from .wrist import SphericalWrist, spherical_wrist
 
@@ -78,8 +79,8 @@ def dh_chain_points(rows, arm):
     T = sympy.eye(4)
     points = [(sympy.S.Zero,) * 3]
     for i, row in enumerate(rows, start=1):
-        a = by_name.get(f"a{i}", sympy.nsimplify(row.a))
-        d = by_name.get(f"d{i}", sympy.nsimplify(row.d))
+        a = by_name[f"a{i}"] if f"a{i}" in by_name else sympy.nsimplify(row.a)
+        d = by_name[f"d{i}"] if f"d{i}" in by_name else sympy.nsimplify(row.d)
         theta = arm.q[i - 1] + sympy.sympify(row.offset)
         mid = T * _dh(theta, d, 0, 0)
         if d != 0 and a != 0:
@@ -96,7 +97,8 @@ class HandState:
     """The hand at a phase instant, as definition symbols: ``q, qd, qdd`` (6), wrist centre
     ``w``, approach axis ``a``, jaw axis ``x``, velocity ``v`` of ``w``, angular velocity
     ``omega``, accelerations ``acc`` (of w) and ``alpha`` (angular); all 3-tuples but q's;
-    ``skeleton``: the arm's skeleton points (``motion.chain``) at ``q`` as definition 3-tuples
+    ``acc``/``alpha`` are ``()`` for a phase's hand when the torques come from the Newton–Euler
+    recursion (which has its own); ``skeleton``: the arm's skeleton points (``motion.chain``) at ``q`` as definition 3-tuples
     (a phase's hand only; ``()`` at the release and catch ends)."""
 
     q: tuple
@@ -286,16 +288,18 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, rows=None, r
     # ---- the hand's kinematics at joint values (q, q̇, q̈): definitions with a prefix
     Jv_all, Jw_all = jac[:3, :], jac[3:, :]
 
+    partial = Differentiator()  # the same expressions as .diff, the Jacobian's shared subtrees once
+
     def jdot_qd(J, qd):  # J̇ q̇ = Σ_k ∂J/∂q_k q̇_k q̇ (as functions of arm.q, arm.qd)
         out = []
         for i in range(3):
-            out.append(sympy.Add(*[J[i, j].diff(q_sym[k]) * arm.qd[k] * arm.qd[j]
+            out.append(sympy.Add(*[partial(J[i, j], q_sym[k]) * arm.qd[k] * arm.qd[j]
                                    for j in range(n) for k in range(n) if J[i, j].has(q_sym[k])]))
         return out
 
     jdv, jdw = jdot_qd(Jv_all, arm.qd), jdot_qd(Jw_all, arm.qd)
 
-    def hand(prefix, q, qd, qdd, skeleton=False):
+    def hand(prefix, q, qd, qdd, skeleton=False, accelerations=True):
         sub = dict(zip(q_sym, q))
         sub.update(zip(arm.qd, qd))
         wc = D.vector(f"{prefix}w", [fk[i, 3].xreplace(sub) for i in range(3)])
@@ -305,10 +309,12 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, rows=None, r
                                       for i in range(3)])
         om = D.vector(f"{prefix}om", [sympy.Add(*[Jw_all[i, j].xreplace(sub) * qd[j] for j in range(n)])
                                       for i in range(3)])
-        acc = D.vector(f"{prefix}acc", [sympy.Add(*[Jv_all[i, j].xreplace(sub) * qdd[j] for j in range(n)])
-                                        + jdv[i].xreplace(sub) for i in range(3)])
-        alp = D.vector(f"{prefix}alp", [sympy.Add(*[Jw_all[i, j].xreplace(sub) * qdd[j] for j in range(n)])
-                                        + jdw[i].xreplace(sub) for i in range(3)])
+        acc = alp = ()
+        if accelerations:
+            acc = D.vector(f"{prefix}acc", [sympy.Add(*[Jv_all[i, j].xreplace(sub) * qdd[j] for j in range(n)])
+                                            + jdv[i].xreplace(sub) for i in range(3)])
+            alp = D.vector(f"{prefix}alp", [sympy.Add(*[Jw_all[i, j].xreplace(sub) * qdd[j] for j in range(n)])
+                                            + jdw[i].xreplace(sub) for i in range(3)])
         # the skeleton's points once per phase (the clearance's distances, their ∂/∂λ and the
         # plotted skeleton read them), not inlined into each distance
         points = tuple(tuple(c if c.is_Atom else D.add(f"{prefix}k{j}_{i + 1}", c)
@@ -342,7 +348,9 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, rows=None, r
         qs = [D.vector(f"{prefix}q{'d' * order}_", [_poly(c, lam, order) / T ** order for c in coeffs])
               for order in range(4)]
         phases.append(PhaseMotion(name, start, T, *qs))
-    phase_hands = tuple(hand(f"h{ph.name[0]}_", ph.q, ph.qd, ph.qdd, skeleton=True) for ph in phases)
+    # the phases' hand accelerations serve the payload's Jacobian form only (the recursion has its own)
+    phase_hands = tuple(hand(f"h{ph.name[0]}_", ph.q, ph.qd, ph.qdd, skeleton=True, accelerations=rows is None)
+                        for ph in phases)
 
     return SpatialRegraspMotion(
         arm=arm, task=task, wrist=W, lam=lam, sigma=sigma, sigma_doc=sigma_doc, params=params,

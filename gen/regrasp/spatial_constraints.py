@@ -256,15 +256,19 @@ def spatial_regrasp_constraints(motion: SpatialRegraspMotion):
 def link_gaps(motion, distances: Distances):
     """Per segment (skeleton and hand), the sampled gap ``min_k d_k − r_o − r_link`` [m] to the
     flying bar (a plotting output; the certified gap is ``h/2`` less), from the constraints'
-    squared distances (:class:`Distances`; min as ``(a + b − |a − b|)/2``)."""
+    squared distances (:class:`Distances`; min as ``(a + b − |a − b|)/2``, each running minimum
+    a definition ``gapmin_<segment>_<k>``, so that ``Abs`` acts on a difference of symbols).
+    ``(definitions, gaps)``."""
     lim, bar = motion.options["limits"], motion.bar
-    gaps = []
-    for _, values in distances.items():
+    defs, gaps = [], []
+    for name, values in distances.items():
         m = values[0]
-        for v in values[1:]:
-            m = (m + v - sympy.Abs(m - v)) / 2
+        for k, v in enumerate(values[1:], start=2):
+            sym = symbol(f"gapmin_{name}_{k}")
+            defs.append((sym, (m + v - sympy.Abs(m - v)) / 2))
+            m = sym
         gaps.append(sympy.sqrt(m) - bar["radius"] - lim["link_radius"])
-    return gaps
+    return tuple(defs), gaps
 
 
 def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: str = "0" * 64,
@@ -297,10 +301,11 @@ def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: s
         entries = list(entries)
         used = prune_definitions(tuple(defs) + tuple(extra_defs), entries, free)
         matrix = column(entries) if len(shape) == 1 else sympy.Matrix(shape[0], shape[1], entries)
-        return Kernel(kname, args, matrix, shape, output_name, doc, definitions=used, shared_definitions=True)
+        return Kernel(kname, args, matrix, shape, output_name, doc, definitions=used, shared_definitions=True,
+                      sorted_terms=False)
 
     lim = motion.options["limits"]
-    gaps = link_gaps(motion, distances)
+    gap_defs, gaps = link_gaps(motion, distances)
     effort = sympy.Add(*[T * sympy.Add(*[(tau[j] / lim["tau_max"][j]) ** 2 for j in range(6)])
                          for T, tau in ((motion.t_r, torques[0]), (motion.t_f, torques[1]), (motion.t_s, torques[2]))])
     R, C = motion.release, motion.catch
@@ -352,7 +357,7 @@ def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: s
                "∫ Σ_j (τ_j/τ_max,j)² dt over [0, t_g + t_s]. Shape (..., 1)."),
         kernel("clearance", (lam, sigma, p), gaps, (len(gaps),), "gap",
                "Sampled gap [m] between each segment's capsule (skeleton, then the hand) and the flying bar's at "
-               f"t = t_r + λ t_f (min over the bar's samples minus both radii). Shape (..., {len(gaps)})."),
+               f"t = t_r + λ t_f (min over the bar's samples minus both radii). Shape (..., {len(gaps)}).", gap_defs),
         kernel("skeleton", (lam, sigma, p), [e for row in sk_rows for e in row], (3, 3 * (n_pts + 3)), "points",
                f"Per phase (rows: release, intercept, stop) the arm's skeleton points (x, y, z) × {n_pts} (base to "
                "wrist centre), the hand's tip (wrist centre + palm · a), and the bar's two ends, at the phase's "
