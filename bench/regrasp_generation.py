@@ -4,14 +4,16 @@ one, same run: `python bench/regrasp_generation.py [--repeat 1]`.
 Each example is generated in a fresh interpreter (CPU seconds of the child, stage by stage;
 on a shared machine CPU time is the figure that load does not inflate):
 
-- ``arm``: the arm's M, C, G, friction, tool pose and Jacobian (``gen.dynamics.presets.puma560``
+- ``arm``: the arm's M, C, G, friction, tool pose and Jacobian (the spatial path's torques come
+  from the Newton–Euler recursion, :mod:`gen.dynamics.newton_euler`, but the arm is built whole) (``gen.dynamics.presets.puma560``
   with symbolic parameters, every non-zero length, COM coordinate, mass and inertia entry; the
   planar example's ``planar_arm``);
 - ``motion``: the regrasp motion's definitions (:func:`gen.regrasp.spatial.spatial_regrasp_motion`,
   :func:`gen.regrasp.regrasp_motion`);
 - ``psi``: Ψ, ∂Ψ/∂λ and the other kernels' IR (:func:`gen.regrasp.spatial_constraints.spatial_regrasp_module`,
   :func:`gen.regrasp.regrasp_module`);
-- ``cse``: :func:`gen.emit.render.module_bodies` (one CSE per kernel, shared by the backends);
+- ``cse``: :func:`gen.emit.render.module_bodies` (one CSE per kernel, shared by the backends; the
+  spatial kernels carry their definitions through and CSE their outputs only);
 - ``numpy``, ``casadi``: printing each backend's source.
 
 The total is what ``nhgen generate`` of the example costs beyond interpreter start and

@@ -229,8 +229,26 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, rows=None, r
     D = _Defs(taken)
     fk, jac = arm.fk, arm.jacobian
 
+    # The arm's expressions are polynomials in cos q_j, sin q_j: at joint values q, each cosine
+    # and sine becomes one definition (<tag>c<j>, <tag>s<j>), so a kernel evaluates it once,
+    # not in every entry that uses it (the emitter does not CSE across definitions).
+    trig_memo: dict = {}
+
+    def joint_map(q, tag=None):
+        key = tuple(q)
+        if key not in trig_memo:
+            tag = tag or f"cs{len(trig_memo) + 1}_"
+            mapping = {}
+            for k, (qs, qv) in enumerate(zip(q_sym, q)):
+                for f, letter in ((sympy.cos, "c"), (sympy.sin, "s")):
+                    v = f(qv)
+                    mapping[f(qs)] = v if v.is_number else D.add(f"{tag}{letter}{k + 1}", v)
+                mapping[qs] = qv
+            trig_memo[key] = mapping
+        return trig_memo[key]
+
     def at(expr, q):
-        return expr.xreplace(dict(zip(q_sym, q)))
+        return sympy.sympify(expr).xreplace(joint_map(q))
 
     def matrix(prefix, M, q):
         return sympy.Matrix(M.rows, M.cols, [D.add(f"{prefix}{i + 1}{j + 1}", at(M[i, j], q))
@@ -300,7 +318,7 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, rows=None, r
     jdv, jdw = jdot_qd(Jv_all, arm.qd), jdot_qd(Jw_all, arm.qd)
 
     def hand(prefix, q, qd, qdd, skeleton=False, accelerations=True):
-        sub = dict(zip(q_sym, q))
+        sub = dict(joint_map(q, prefix))
         sub.update(zip(arm.qd, qd))
         wc = D.vector(f"{prefix}w", [fk[i, 3].xreplace(sub) for i in range(3)])
         ax = D.vector(f"{prefix}a", [fk[i, 2].xreplace(sub) for i in range(3)])
