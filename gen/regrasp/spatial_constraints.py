@@ -7,7 +7,9 @@ Every component is dimensionless and ≤ 0 when satisfied:
 - per phase (release ``t = λ t_r``, intercept ``t = t_r + λ t_f``, stop ``t = t_g + λ t_s``):
   the torque, joint and speed limits (:func:`gen.regrasp.constraints.limit_constraints`) with
   the inverse dynamics ``M q̈ + C q̇ + G + Γ`` of the arm plus, while the bar is held (release
-  and stop), its wrench (:func:`payload_torque`); ``bar_end{1,2}_floor``:
+  and stop), its wrench — by the recursive Newton–Euler algorithm with the bar a body of link 6
+  (:func:`phase_torques`, :mod:`gen.dynamics.newton_euler`) when the motion has the arm's DH
+  rows, else the expanded M, C, G and :func:`payload_torque`; ``bar_end{1,2}_floor``:
   ``(floor + r_o − z_end)/(L_o + 2 r_o)``; ``hand_floor``: the wrist centre above the floor.
 - the interception (the bar in flight): ``clear_seg<j>_pt<k>``:
   ``((R + h/2)² − d²)/(L_o + 2 r_o)²`` with ``d`` the distance of the bar's sample point k to
@@ -29,8 +31,11 @@ Every component is dimensionless and ≤ 0 when satisfied:
   ``catch_slip{1,2}``: ``|Δv|²/slip_max² − 1`` at the jaw contacts ``c ± (w_o/2) x_tool``;
   ``wrist_release``/``wrist_catch``: ``(wrist_margin − sin q5)/wrist_margin``.
 
-``∂Ψ/∂λ``: :func:`gen.regrasp.constraints.lambda_derivative` through the definitions, the
-torques and Ψ in CSE'd form first, as the planar module does.
+``∂Ψ/∂λ``: :func:`gen.regrasp.constraints.lambda_derivative` through the definitions (the
+recursion's intermediates, the distances' pieces, Ψ in CSE'd form), as the planar module does.
+Every kernel is emitted with ``shared_definitions`` (the emitter takes these small definitions
+as statements and CSEs the outputs only) and ``sorted_terms=False`` (:class:`gen.ir.Kernel`):
+the module's ~2 500 statements print in about a second per backend.
 """
 
 from __future__ import annotations
