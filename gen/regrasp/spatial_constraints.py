@@ -148,8 +148,15 @@ class Distances:
         bar = motion.bar
         samples = bar_samples(motion, bar["centre"], bar["axis"])
         self._items = []
+        # u from the points' expressions, not their symbols: the common terms of consecutive
+        # skeleton points cancel (a3's 2 cm segment is a difference of two ~0.5 m points), so the
+        # interval enclosure of the certified S_max (gen.planners.skip) sees u, not two wide
+        # intervals subtracted
+        exprs = dict(motion.definitions)
+        points = {s: exprs[s] for point in hand.skeleton for s in point if s in exprs}
         for name, a, b in link_segments(motion, hand):
-            u = _named(define, f"seg_{name}_u", [b[i] - a[i] for i in range(3)])
+            u = _named(define, f"seg_{name}_u", [sympy.sympify(b[i]).xreplace(points) - sympy.sympify(a[i]).xreplace(points)
+                                                  for i in range(3)])
             uu = define(f"seg_{name}_uu", _dot(u, u) + EPS_SEGMENT)
             d2s = []
             for k, p in enumerate(samples):
