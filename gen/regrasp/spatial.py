@@ -3,8 +3,8 @@
 
     from gen.dynamics.presets import puma560, puma560_rows
     from gen.regrasp.spatial import SpatialRegraspTask, dh_chain_points, spatial_regrasp_motion
-    arm = puma560()
-    motion = spatial_regrasp_motion(arm, SpatialRegraspTask(...), dh_chain_points(puma560_rows()[0], arm))
+    arm, (rows, _) = puma560(), puma560_rows()
+    motion = spatial_regrasp_motion(arm, SpatialRegraspTask(...), dh_chain_points(rows, arm), rows=rows)
 
 **The held bar.** The object (a bar or cylinder of the catalogue) lies in the jaws with its
 long axis along the tool's approach axis ``a = z_tool``, its centre ``hold`` ahead of the wrist
@@ -52,8 +52,10 @@ from dataclasses import dataclass
 
 import sympy
 
+from ..dynamics.newton_euler import dh_newton_euler_arm
 from ..spec.regrasp import SpatialRegraspTask, spatial_sigma_layout  # plain data
 from ..symbols import symbol
+from .derivative import Differentiator
 from .motion import PhaseMotion, _Defs, _gravity, _param, _poly, _solve3, phase_polynomials
 from .wrist import SphericalWrist, spherical_wrist
 
@@ -77,8 +79,8 @@ def dh_chain_points(rows, arm):
     T = sympy.eye(4)
     points = [(sympy.S.Zero,) * 3]
     for i, row in enumerate(rows, start=1):
-        a = by_name.get(f"a{i}", sympy.nsimplify(row.a))
-        d = by_name.get(f"d{i}", sympy.nsimplify(row.d))
+        a = by_name[f"a{i}"] if f"a{i}" in by_name else sympy.nsimplify(row.a)
+        d = by_name[f"d{i}"] if f"d{i}" in by_name else sympy.nsimplify(row.d)
         theta = arm.q[i - 1] + sympy.sympify(row.offset)
         mid = T * _dh(theta, d, 0, 0)
         if d != 0 and a != 0:
@@ -94,7 +96,10 @@ def dh_chain_points(rows, arm):
 class HandState:
     """The hand at a phase instant, as definition symbols: ``q, qd, qdd`` (6), wrist centre
     ``w``, approach axis ``a``, jaw axis ``x``, velocity ``v`` of ``w``, angular velocity
-    ``omega``, accelerations ``acc`` (of w) and ``alpha`` (angular); all 3-tuples but q's."""
+    ``omega``, accelerations ``acc`` (of w) and ``alpha`` (angular); all 3-tuples but q's;
+    ``acc``/``alpha`` are ``()`` for a phase's hand when the torques come from the Newton–Euler
+    recursion (which has its own); ``skeleton``: the arm's skeleton points (``motion.chain``) at ``q`` as definition 3-tuples
+    (a phase's hand only; ``()`` at the release and catch ends)."""
 
     q: tuple
     qd: tuple
@@ -106,6 +111,7 @@ class HandState:
     omega: tuple
     acc: tuple
     alpha: tuple
+    skeleton: tuple = ()
 
     def point_velocity(self, offset):
         """Velocity of the hand point ``w + offset`` (offset a 3-tuple)."""
@@ -136,7 +142,9 @@ class SpatialRegraspMotion:
     ``bar``: ``centre``/``vel`` in flight at ``t_r + λ t_f``, ``axis`` (fixed), ``catch_centre``,
     ``catch_vel`` at ``t_g``, ``mass``, ``length``, ``radius``, ``width``, ``I_t``/``I_a``
     (transverse and axial inertia about the centre), ``hold``, ``shift``; ``chain``: the
-    skeleton's points as functions of ``arm.q``."""
+    skeleton's points as functions of ``arm.q``; ``dynamics``: the arm's
+    :class:`gen.dynamics.newton_euler.NewtonEulerArm` (from its DH rows) or None (the torques
+    then come from the arm's expanded M, C, G)."""
 
     arm: object
     task: SpatialRegraspTask
@@ -159,6 +167,7 @@ class SpatialRegraspMotion:
     t_s: sympy.Symbol
     options: dict
     phase_hands: tuple = ()
+    dynamics: object = None
 
     @property
     def t_g(self):
@@ -168,12 +177,15 @@ class SpatialRegraspMotion:
         return tuple(s.name for s in self.sigma)
 
 
-def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, release_degree: int = 5,
+def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, rows=None, release_degree: int = 5,
                            intercept_degree: int = 4, gravity: float = 9.81) -> SpatialRegraspMotion:
     """The regrasp motion of a 6-axis arm with a spherical wrist (``arm``:
     :class:`gen.dynamics.ArmDynamics` from :func:`gen.dynamics.dh_arm` or
     :func:`gen.dynamics.presets.puma560`; gravity along −z) as definitions in (λ, σ, p).
-    ``chain``: the skeleton (:func:`dh_chain_points`). ValueError for an arm without a spherical
+    ``chain``: the skeleton (:func:`dh_chain_points`); ``rows``: the DH rows ``arm`` was built from,
+    so that the phases' torques come from the recursive Newton–Euler algorithm
+    (:mod:`gen.dynamics.newton_euler`, a few hundred operations a phase) rather than from the
+    arm's expanded ``M q̈ + C q̇ + G`` (tens of thousands). ValueError for an arm without a spherical
     wrist (:func:`gen.regrasp.wrist.spherical_wrist`) or an object other than a bar or cylinder."""
     W = spherical_wrist(arm)
     if release_degree < 3 or intercept_degree < 4:
@@ -217,8 +229,26 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, release_degr
     D = _Defs(taken)
     fk, jac = arm.fk, arm.jacobian
 
+    # The arm's expressions are polynomials in cos q_j, sin q_j: at joint values q, each cosine
+    # and sine becomes one definition (<tag>c<j>, <tag>s<j>), so a kernel evaluates it once,
+    # not in every entry that uses it (the emitter does not CSE across definitions).
+    trig_memo: dict = {}
+
+    def joint_map(q, tag=None):
+        key = tuple(q)
+        if key not in trig_memo:
+            tag = tag or f"cs{len(trig_memo) + 1}_"
+            mapping = {}
+            for k, (qs, qv) in enumerate(zip(q_sym, q)):
+                for f, letter in ((sympy.cos, "c"), (sympy.sin, "s")):
+                    v = f(qv)
+                    mapping[f(qs)] = v if v.is_number else D.add(f"{tag}{letter}{k + 1}", v)
+                mapping[qs] = qv
+            trig_memo[key] = mapping
+        return trig_memo[key]
+
     def at(expr, q):
-        return expr.xreplace(dict(zip(q_sym, q)))
+        return sympy.sympify(expr).xreplace(joint_map(q))
 
     def matrix(prefix, M, q):
         return sympy.Matrix(M.rows, M.cols, [D.add(f"{prefix}{i + 1}{j + 1}", at(M[i, j], q))
@@ -276,17 +306,19 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, release_degr
     # ---- the hand's kinematics at joint values (q, q̇, q̈): definitions with a prefix
     Jv_all, Jw_all = jac[:3, :], jac[3:, :]
 
+    partial = Differentiator()  # the same expressions as .diff, the Jacobian's shared subtrees once
+
     def jdot_qd(J, qd):  # J̇ q̇ = Σ_k ∂J/∂q_k q̇_k q̇ (as functions of arm.q, arm.qd)
         out = []
         for i in range(3):
-            out.append(sympy.Add(*[J[i, j].diff(q_sym[k]) * arm.qd[k] * arm.qd[j]
+            out.append(sympy.Add(*[partial(J[i, j], q_sym[k]) * arm.qd[k] * arm.qd[j]
                                    for j in range(n) for k in range(n) if J[i, j].has(q_sym[k])]))
         return out
 
     jdv, jdw = jdot_qd(Jv_all, arm.qd), jdot_qd(Jw_all, arm.qd)
 
-    def hand(prefix, q, qd, qdd):
-        sub = dict(zip(q_sym, q))
+    def hand(prefix, q, qd, qdd, skeleton=False, accelerations=True):
+        sub = dict(joint_map(q, prefix))
         sub.update(zip(arm.qd, qd))
         wc = D.vector(f"{prefix}w", [fk[i, 3].xreplace(sub) for i in range(3)])
         ax = D.vector(f"{prefix}a", [fk[i, 2].xreplace(sub) for i in range(3)])
@@ -295,11 +327,18 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, release_degr
                                       for i in range(3)])
         om = D.vector(f"{prefix}om", [sympy.Add(*[Jw_all[i, j].xreplace(sub) * qd[j] for j in range(n)])
                                       for i in range(3)])
-        acc = D.vector(f"{prefix}acc", [sympy.Add(*[Jv_all[i, j].xreplace(sub) * qdd[j] for j in range(n)])
-                                        + jdv[i].xreplace(sub) for i in range(3)])
-        alp = D.vector(f"{prefix}alp", [sympy.Add(*[Jw_all[i, j].xreplace(sub) * qdd[j] for j in range(n)])
-                                        + jdw[i].xreplace(sub) for i in range(3)])
-        return HandState(tuple(q), tuple(qd), tuple(qdd), wc, ax, xx, vel, om, acc, alp)
+        acc = alp = ()
+        if accelerations:
+            acc = D.vector(f"{prefix}acc", [sympy.Add(*[Jv_all[i, j].xreplace(sub) * qdd[j] for j in range(n)])
+                                            + jdv[i].xreplace(sub) for i in range(3)])
+            alp = D.vector(f"{prefix}alp", [sympy.Add(*[Jw_all[i, j].xreplace(sub) * qdd[j] for j in range(n)])
+                                            + jdw[i].xreplace(sub) for i in range(3)])
+        # the skeleton's points once per phase (the clearance's distances, their ∂/∂λ and the
+        # plotted skeleton read them), not inlined into each distance
+        points = tuple(tuple(c if c.is_Atom else D.add(f"{prefix}k{j}_{i + 1}", c)
+                             for i, c in enumerate(sympy.sympify(e).xreplace(sub) for e in pt))
+                       for j, pt in enumerate(chain)) if skeleton else ()
+        return HandState(tuple(q), tuple(qd), tuple(qdd), wc, ax, xx, vel, om, acc, alp, points)
 
     def end_state(prefix, coeffs, T):
         qe = D.vector(f"{prefix}q", [_poly(c, one, 0) for c in coeffs])
@@ -327,7 +366,9 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, release_degr
         qs = [D.vector(f"{prefix}q{'d' * order}_", [_poly(c, lam, order) / T ** order for c in coeffs])
               for order in range(4)]
         phases.append(PhaseMotion(name, start, T, *qs))
-    phase_hands = tuple(hand(f"h{ph.name[0]}_", ph.q, ph.qd, ph.qdd) for ph in phases)
+    # the phases' hand accelerations serve the payload's Jacobian form only (the recursion has its own)
+    phase_hands = tuple(hand(f"h{ph.name[0]}_", ph.q, ph.qd, ph.qdd, skeleton=True, accelerations=rows is None)
+                        for ph in phases)
 
     return SpatialRegraspMotion(
         arm=arm, task=task, wrist=W, lam=lam, sigma=sigma, sigma_doc=sigma_doc, params=params,
@@ -339,6 +380,7 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, release_degr
              "mass": m_o, "length": L_o, "radius": r_o, "width": w_o, "I_t": I_t, "I_a": I_a,
              "hold": hold, "shift": shift, "shape": obj.shape},
         chain=tuple(chain), g=g, t_r=t_r, t_f=t_f, t_s=t_s,
+        dynamics=None if rows is None else dh_newton_euler_arm(rows, arm),
         options={"release_degree": release_degree, "intercept_degree": intercept_degree, "object": obj.shape,
                  "arm": "spatial", "limits": lim},
     )

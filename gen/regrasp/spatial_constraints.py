@@ -7,11 +7,14 @@ Every component is dimensionless and ≤ 0 when satisfied:
 - per phase (release ``t = λ t_r``, intercept ``t = t_r + λ t_f``, stop ``t = t_g + λ t_s``):
   the torque, joint and speed limits (:func:`gen.regrasp.constraints.limit_constraints`) with
   the inverse dynamics ``M q̈ + C q̇ + G + Γ`` of the arm plus, while the bar is held (release
-  and stop), its wrench (:func:`payload_torque`); ``bar_end{1,2}_floor``:
+  and stop), its wrench — by the recursive Newton–Euler algorithm with the bar a body of link 6
+  (:func:`phase_torques`, :mod:`gen.dynamics.newton_euler`) when the motion has the arm's DH
+  rows, else the expanded M, C, G and :func:`payload_torque`; ``bar_end{1,2}_floor``:
   ``(floor + r_o − z_end)/(L_o + 2 r_o)``; ``hand_floor``: the wrist centre above the floor.
 - the interception (the bar in flight): ``clear_seg<j>_pt<k>``:
   ``((R + h/2)² − d²)/(L_o + 2 r_o)²`` with ``d`` the distance of the bar's sample point k to
-  link segment j (:func:`gen.regrasp.geometry.point_segment_distance2` in 3-D),
+  link segment j (:class:`Distances`: the point–segment distance of
+  :func:`gen.regrasp.geometry.point_segment_distance2` in 3-D, as definitions),
   ``R = r_o + r_link + clearance`` and ``h = L_o/bar_points``. The samples sit at
   ``−L/2 + h (k + ½)`` along the axis, so every point of the bar's segment is within ``h/2`` of
   one, and ``d_k ≥ R + h/2`` for all k implies a segment–segment distance ``≥ R`` — a
@@ -28,19 +31,23 @@ Every component is dimensionless and ≤ 0 when satisfied:
   ``catch_slip{1,2}``: ``|Δv|²/slip_max² − 1`` at the jaw contacts ``c ± (w_o/2) x_tool``;
   ``wrist_release``/``wrist_catch``: ``(wrist_margin − sin q5)/wrist_margin``.
 
-``∂Ψ/∂λ``: :func:`gen.regrasp.constraints.lambda_derivative` through the definitions, the
-torques and Ψ in CSE'd form first, as the planar module does.
+``∂Ψ/∂λ``: :func:`gen.regrasp.constraints.lambda_derivative` through the definitions (the
+recursion's intermediates, the distances' pieces, Ψ in CSE'd form), as the planar module does.
+Every kernel is emitted with ``shared_definitions`` (the emitter takes these small definitions
+as statements and CSEs the outputs only) and ``sorted_terms=False`` (:class:`gen.ir.Kernel`):
+the module's ~2 500 statements print in about a second per backend.
 """
 
 from __future__ import annotations
 
 import sympy
 
+from ..dynamics.newton_euler import Body, inverse_dynamics
 from ..ir import (AUXILIARY, Argument, Kernel, KernelModule, ModuleMetadata, column, parameter_argument,
                   prune_definitions)
 from ..symbols import symbol
 from .constraints import EPS_SPEED2, constraint_set, limit_constraints, module_constants, shared_pieces
-from .geometry import point_segment_distance2
+from .geometry import EPS_SEGMENT, clamp01
 from .spatial import SpatialRegraspMotion, _cross, _dot
 
 
@@ -79,13 +86,29 @@ def payload_torque(motion: SpatialRegraspMotion, hand, offset) -> list:
             + sympy.Add(*[J[3 + i, j].xreplace(sub) * Mw[i] for i in range(3)]) for j in range(arm.n)]
 
 
-def phase_torques(motion: SpatialRegraspMotion):
+def held_bar(motion: SpatialRegraspMotion, offset):
+    """The bar held at ``offset`` along the approach axis as a body of the last link: mass
+    ``m_o``, centre ``(0, 0, offset)`` in the tool frame (frame 6, whose z is the approach
+    axis), inertia ``diag(I_t, I_t, I_a)`` about its centre."""
+    bar = motion.bar
+    return Body(bar["mass"], (sympy.S.Zero, sympy.S.Zero, offset), sympy.diag(bar["I_t"], bar["I_t"], bar["I_a"]))
+
+
+def phase_torques(motion: SpatialRegraspMotion, define=None):
     """``[τ_release, τ_intercept, τ_stop]`` (6-lists): the bar held at ``hold`` while released,
-    free while intercepted, held at ``hold + shift`` while stopping."""
+    free while intercepted, held at ``hold + shift`` while stopping. With the arm's DH rows
+    (``motion.dynamics``) by the recursive Newton–Euler algorithm, the bar a body of link 6,
+    its intermediates passed to ``define(name, expr)`` (prefixes ``ner_``, ``nei_``, ``nes_``);
+    else ``M q̈ + C q̇ + G + Γ`` plus :func:`payload_torque`."""
     arm, bar = motion.arm, motion.bar
     out = []
     for phase, hand, offset in zip(motion.phases, motion.phase_hands,
                                    (bar["hold"], None, bar["hold"] + bar["shift"])):
+        if motion.dynamics is not None:
+            payload = () if offset is None else (held_bar(motion, offset),)
+            out.append(inverse_dynamics(motion.dynamics, phase.q, phase.qd, phase.qdd, define=define,
+                                        prefix=f"ne{phase.name[0]}_", payload=payload))
+            continue
         tau = list(arm_inverse_dynamics(arm, phase.q, phase.qd, phase.qdd))
         if offset is not None:
             tau = [t + p for t, p in zip(tau, payload_torque(motion, hand, offset))]
@@ -103,15 +126,57 @@ def bar_samples(motion, centre, axis):
 
 def link_segments(motion, hand):
     """``[(name, a, b)]``: the skeleton's segments at the hand's joints and the hand's capsule."""
-    sub = dict(zip(motion.arm.q, hand.q))
-    points = [tuple(sympy.sympify(c).xreplace(sub) for c in p) for p in motion.chain]
+    points = hand.skeleton
     segs = [(f"seg{j + 1}", points[j], points[j + 1]) for j in range(len(points) - 1)]
     palm = motion.options["limits"]["palm"]
     segs.append(("hand", hand.w, tuple(hand.w[i] + palm * hand.a[i] for i in range(3))))
     return segs
 
 
-def _phase_constraints(motion, phase, hand, torque, hoist):
+class Distances:
+    """The squared distances of the flying bar's samples to the link segments of one hand
+    state, as definitions made by ``define(name, expr) → symbol``: per segment ``seg_<name>_u``
+    (3, its direction ``b − a``) and ``seg_<name>_uu`` (``|u|² + ε``), per (segment, sample)
+    ``w_<tag>`` (3, ``p − a``), ``clamp_<tag>`` (the projection parameter ``w·u/uu``),
+    ``t_<tag>`` (it clamped to [0, 1]), ``e_<tag>`` (3, ``w − t u``) and ``dist2_<tag>``
+    (``|e|²``); tag ``<segment>_pt<k>``. Each piece is small, so
+    ∂/∂λ through them (:func:`gen.regrasp.constraints.lambda_derivative`) stays small too.
+    ``items()``: ``[(segment name, [d² symbol per sample])]``, segments in
+    :func:`link_segments` order."""
+
+    def __init__(self, motion, hand, define):
+        bar = motion.bar
+        samples = bar_samples(motion, bar["centre"], bar["axis"])
+        self._items = []
+        # u from the points' expressions, not their symbols: the common terms of consecutive
+        # skeleton points cancel (a3's 2 cm segment is a difference of two ~0.5 m points), so the
+        # interval enclosure of the certified S_max (gen.planners.skip) sees u, not two wide
+        # intervals subtracted
+        exprs = dict(motion.definitions)
+        points = {s: exprs[s] for point in hand.skeleton for s in point if s in exprs}
+        for name, a, b in link_segments(motion, hand):
+            u = _named(define, f"seg_{name}_u", [sympy.sympify(b[i]).xreplace(points) - sympy.sympify(a[i]).xreplace(points)
+                                                  for i in range(3)])
+            uu = define(f"seg_{name}_uu", _dot(u, u) + EPS_SEGMENT)
+            d2s = []
+            for k, p in enumerate(samples):
+                tag = f"{name}_pt{k + 1}"
+                w = _named(define, f"w_{tag}", [p[i] - a[i] for i in range(3)])
+                t = define(f"t_{tag}", clamp01(define(f"clamp_{tag}", _dot(w, u) / uu)))
+                e = _named(define, f"e_{tag}", [w[i] - t * u[i] for i in range(3)])
+                d2s.append(define(f"dist2_{tag}", _dot(e, e)))
+            self._items.append((name, d2s))
+
+    def items(self):
+        return list(self._items)
+
+
+def _named(define, prefix, exprs):
+    """``exprs`` (3) as definitions ``<prefix>1…3``; atoms (0, a symbol) stay as they are."""
+    return tuple(e if sympy.sympify(e).is_Atom else define(f"{prefix}{i + 1}", e) for i, e in enumerate(exprs))
+
+
+def _phase_constraints(motion, phase, hand, torque, distances):
     lim = motion.options["limits"]
     bar = motion.bar
     L, r_o = bar["length"], bar["radius"]
@@ -128,11 +193,9 @@ def _phase_constraints(motion, phase, hand, torque, hoist):
     if phase.name == "intercept":
         R = r_o + lim["link_radius"] + lim["clearance"]
         h = L / motion.task.bar_points
-        for name, a, b in link_segments(motion, hand):
-            for k, p in enumerate(bar_samples(motion, centre, axis)):
-                tag = f"{name}_pt{k + 1}"
-                d2 = point_segment_distance2(p, a, b, hoist(tag))
-                out.append((f"clear_{tag}", ((R + h / 2) ** 2 - d2) / scale ** 2))
+        for name, d2s in distances.items():
+            for k, d2 in enumerate(d2s):
+                out.append((f"clear_{name}_pt{k + 1}", ((R + h / 2) ** 2 - d2) / scale ** 2))
     return [(f"{phase.name}.{name}", e) for name, e in out]
 
 
@@ -176,49 +239,46 @@ def event_constraints(motion):
 
 
 def spatial_regrasp_constraints(motion: SpatialRegraspMotion):
-    """``(ConstraintSet, hoisted)``: Ψ, ∂Ψ/∂λ and the definitions (the torques as
-    ``tau_<phase>_<j>``, the clearance's projection parameters as ``clamp_<piece>``)."""
+    """``(ConstraintSet, Distances)``: Ψ, ∂Ψ/∂λ and the definitions (the recursion's
+    intermediates, the torques as ``tau_<phase>_<j>``, the clearance's pieces of
+    :class:`Distances`), and those distances (the ``clearance`` kernel reads them too)."""
     definitions = list(motion.definitions)
+
+    def define(name, expr):
+        sym = symbol(name)
+        definitions.append((sym, expr))
+        return sym
+
     torques = []
-    for phase, tau in zip(motion.phases, phase_torques(motion)):
-        syms = []
-        for j in range(6):
-            sym = symbol(f"tau_{phase.name}_{j + 1}")
-            definitions.append((sym, tau[j]))
-            syms.append(sym)
-        torques.append(sympy.Matrix(syms))
-    n_motion = len(motion.definitions)
-    chain, reduced = shared_pieces(definitions[n_motion:], "tau_part")
-    definitions = definitions[:n_motion] + list(chain) + list(reduced)
+    for phase, tau in zip(motion.phases, phase_torques(motion, define)):
+        torques.append(sympy.Matrix([define(f"tau_{phase.name}_{j + 1}", tau[j]) for j in range(6)]))
+    if motion.dynamics is None:  # the expanded torques in CSE'd form (tau_part<k>); the recursion's already are
+        n_motion = len(motion.definitions)
+        chain, reduced = shared_pieces(definitions[n_motion:], "tau_part")
+        definitions[n_motion:] = list(chain) + list(reduced)
 
-    def hoist(name):
-        def make(expr):
-            sym = symbol(f"clamp_{name}")
-            definitions.append((sym, expr))
-            return sym
-        return make
-
+    distances = Distances(motion, motion.phase_hands[1], define)  # the bar flies in the interception
     items = []
     for phase, hand, tau in zip(motion.phases, motion.phase_hands, torques):
-        items += _phase_constraints(motion, phase, hand, tau, hoist)
+        items += _phase_constraints(motion, phase, hand, tau, distances)
     items += event_constraints(motion)
-    return constraint_set(items, definitions, motion.lam, torques)
+    return constraint_set(items, definitions, motion.lam, torques), distances
 
 
-def link_gaps(motion, hand):
+def link_gaps(motion, distances: Distances):
     """Per segment (skeleton and hand), the sampled gap ``min_k d_k − r_o − r_link`` [m] to the
-    flying bar (a plotting output; the certified gap is ``h/2`` less). ``(definitions, gaps)``."""
+    flying bar (a plotting output; the certified gap is ``h/2`` less), from the constraints'
+    squared distances (:class:`Distances`; min as ``(a + b − |a − b|)/2``, each running minimum
+    a definition ``gapmin_<segment>_<k>``, so that ``Abs`` acts on a difference of symbols).
+    ``(definitions, gaps)``."""
     lim, bar = motion.options["limits"], motion.bar
     defs, gaps = [], []
-    for name, a, b in link_segments(motion, hand):
-        values = []
-        for k, p in enumerate(bar_samples(motion, bar["centre"], bar["axis"])):
-            sym = symbol(f"gap_{name}_{k + 1}_d2")
-            defs.append((sym, point_segment_distance2(p, a, b)))
-            values.append(sym)
+    for name, values in distances.items():
         m = values[0]
-        for v in values[1:]:
-            m = (m + v - sympy.Abs(m - v)) / 2
+        for k, v in enumerate(values[1:], start=2):
+            sym = symbol(f"gapmin_{name}_{k}")
+            defs.append((sym, (m + v - sympy.Abs(m - v)) / 2))
+            m = sym
         gaps.append(sympy.sqrt(m) - bar["radius"] - lim["link_radius"])
     return tuple(defs), gaps
 
@@ -238,7 +298,7 @@ def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: s
     - ``skeleton(lam, sigma, p)`` → (..., 3, 3 (n_pts + 3)): per phase the skeleton's points, the
       hand's tip and the bar's ends (for plots)
     """
-    cs = spatial_regrasp_constraints(motion)
+    cs, distances = spatial_regrasp_constraints(motion)
     lam = Argument("lam", (motion.lam,), "normalised phase time λ in [0, 1], last axis (1): t = λ t_r in "
                    "the release phase, t = t_r + λ t_f in the interception, t = t_g + λ t_s in the stop", AUXILIARY)
     sigma = Argument("sigma", tuple(motion.sigma), "motion parameters σ, last axis ("
@@ -253,10 +313,11 @@ def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: s
         entries = list(entries)
         used = prune_definitions(tuple(defs) + tuple(extra_defs), entries, free)
         matrix = column(entries) if len(shape) == 1 else sympy.Matrix(shape[0], shape[1], entries)
-        return Kernel(kname, args, matrix, shape, output_name, doc, definitions=used)
+        return Kernel(kname, args, matrix, shape, output_name, doc, definitions=used, shared_definitions=True,
+                      sorted_terms=False)
 
     lim = motion.options["limits"]
-    gap_defs, gaps = link_gaps(motion, motion.phase_hands[1])
+    gap_defs, gaps = link_gaps(motion, distances)
     effort = sympy.Add(*[T * sympy.Add(*[(tau[j] / lim["tau_max"][j]) ** 2 for j in range(6)])
                          for T, tau in ((motion.t_r, torques[0]), (motion.t_f, torques[1]), (motion.t_s, torques[2]))])
     R, C = motion.release, motion.catch
@@ -269,8 +330,7 @@ def spatial_regrasp_module(name: str, motion: SpatialRegraspMotion, spec_hash: s
         else:
             off = bar["hold"] if phase.name == "release" else bar["hold"] + bar["shift"]
             centre, axis = tuple(hand.w[i] + off * hand.a[i] for i in range(3)), hand.a
-        sub = dict(zip(motion.arm.q, hand.q))
-        row = [sympy.sympify(c).xreplace(sub) for pt in motion.chain for c in pt]
+        row = [c for pt in hand.skeleton for c in pt]
         row += [hand.w[i] + lim["palm"] * hand.a[i] for i in range(3)]
         for sign in (-1, 1):
             row += [centre[i] + sign * bar["length"] / 2 * axis[i] for i in range(3)]
