@@ -104,6 +104,21 @@ def committed_check(tmp_path_factory, update_goldens):
     run.stop()
 
 
+@pytest.fixture(scope="session")
+def c_build_cache(tmp_path_factory) -> Path:
+    """A ``$XDG_CACHE_HOME`` for the compiled C kernels, shared by the whole run: a library
+    (named by the hash of its source, flags, compiler and CPU) is built once, not once per
+    test module, and never in the user's cache. Under pytest-xdist the workers share it
+    (their temporary folders are siblings); two workers building the same library at once is
+    safe, each compiles into a temporary file and renames it into place."""
+    base = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        base = base.parent  # the run's folder above the workers' popen-gwN folders
+    folder = base / "c-build-cache"
+    folder.mkdir(exist_ok=True)
+    return folder
+
+
 @dataclass(frozen=True)
 class Generated:
     root: Path  # tmp folder holding <name>/{numpy_kernels.py, casadi_kernels.py, manifest.json}

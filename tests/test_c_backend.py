@@ -4,7 +4,8 @@ and chained_form; threads; the single-point entry; the fallback without a compil
 cache key; determinism of the C source; subnormals after loading.
 
 Each example is generated once per module into a temporary folder with numpy and c, and its
-library built once (into a temporary $XDG_CACHE_HOME, never the user's cache)."""
+library built once (into the run's temporary $XDG_CACHE_HOME, tests/conftest.py's c_build_cache,
+never the user's cache)."""
 
 from __future__ import annotations
 
@@ -44,8 +45,8 @@ NEAR = {"sphere_on_sphere": ("u_f", "u_o"), "harmonic_on_plane": ("v_o",), "chai
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("cache")
+def cache(c_build_cache):
+    folder = c_build_cache  # the run's temporary build cache: planar3r_regrasp's library is shared
     old = os.environ.get("XDG_CACHE_HOME")
     os.environ["XDG_CACHE_HOME"] = str(folder)
     yield folder

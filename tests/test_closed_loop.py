@@ -41,9 +41,17 @@ def test_zonal_fit_keeps_only_s_zero_and_recovers_a_body_of_revolution():
 
 
 @pytest.fixture(scope="module")
-def loop(tmp_path_factory):
+def loop(tmp_path_factory, c_build_cache):
     """Explore the true object (README's run: 40 s of rolling, σ = 0.003 = 1 % of the radius),
-    fit a zonal N = 4 estimate (GCV), generate it and the object halfway to the truth."""
+    fit a zonal N = 4 estimate (GCV), generate it and the object halfway to the truth.
+
+    The estimate and the true object are generated with the compiled C backend too, and built
+    into the run's C cache (``c_build_cache``), so that ``nhgen plan --execute-on`` plans and
+    executes on compiled kernels, as it does for a user whose folders hold them (without a C
+    compiler it falls back to the numpy kernels, the same plans to round-off). The in-process
+    checks here load the numpy kernels."""
+    import warnings
+
     from gen.reconstruct.explore import explore
     from gen.reconstruct.reckon import dead_reckon
     from gen.runtime import load_kernels
@@ -58,7 +66,15 @@ def loop(tmp_path_factory):
     half = {ls: 0.5 * (est.get(ls, 0.0) + TRUE.get(ls, 0.0)) for ls in set(est) | set(TRUE)}
     for name, co in (("estimate", est), ("halfway", half)):
         (tmp / f"{name}.yaml").write_text(_spec(name, co))
-        assert cli.main(["generate", str(tmp / f"{name}.yaml"), "-o", str(tmp / "gen"), "-q", "--backend", "numpy"]) == 0
+    gen = str(tmp / "gen")
+    assert cli.main(["generate", str(tmp / "halfway.yaml"), "-o", gen, "-q", "--backend", "numpy"]) == 0
+    truth = str(ROOT / "examples" / "harmonic_on_plane.yaml")
+    assert cli.main(["generate", str(tmp / "estimate.yaml"), truth, "-o", gen, "-q", "--backend", "numpy,c"]) == 0
+    with pytest.MonkeyPatch.context() as mp, warnings.catch_warnings():
+        mp.setenv("XDG_CACHE_HOME", str(c_build_cache))
+        warnings.simplefilter("ignore", RuntimeWarning)  # no compiler: the plan falls back to numpy
+        for name in ("estimate", "harmonic_on_plane"):
+            load_kernels(tmp / "gen" / name, "c")  # builds the library (or finds it) now
     return {"tmp": tmp, "true": true_k, "est": load_kernels(tmp / "gen" / "estimate"),
             "half": load_kernels(tmp / "gen" / "halfway"), "fit": F}
 
@@ -88,7 +104,8 @@ def test_first_plan_misses_by_what_the_estimates_error_predicts(loop):
 
 
 @pytest.mark.slow
-def test_replanning_on_the_estimate_reaches_the_goal_on_the_true_object(loop, capsys):
+def test_replanning_on_the_estimate_reaches_the_goal_on_the_true_object(loop, capsys, monkeypatch, c_build_cache):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(c_build_cache))  # where the fixture built the C kernels
     out = loop["tmp"] / "loop.json"
     rc = cli.main(["plan", str(loop["tmp"] / "estimate.yaml"), "-o", str(loop["tmp"] / "gen"), "--from", FROM,
                    "--to", TO, "--execute-on", str(ROOT / "examples" / "harmonic_on_plane.yaml"),

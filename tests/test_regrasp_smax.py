@@ -5,11 +5,14 @@ violation.
 References: sampled points of each interval operation (the true value must lie inside), the
 derivative kernel itself on a dense λ grid (checked against finite differences of Ψ in
 tests/test_regrasp.py), and a dense maximum of Ψ (gen.planners.skip.dense_max, no stepping).
+The dense references run on the compiled C kernels when a compiler is present (the same
+formulas; about a sixth of the numpy kernels' time on these grids), else on the numpy kernels.
 """
 
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -28,6 +31,29 @@ GOLDEN = ROOT / "generated" / "planar3r_regrasp"
 @pytest.fixture(scope="module")
 def k():
     return load_kernels(GOLDEN)
+
+
+@pytest.fixture(scope="module")
+def dense_kernels(k, tmp_path_factory, c_build_cache):
+    """The kernels that evaluate the 20 000-point reference grid of ∂Ψ/∂λ: the example's
+    compiled C kernels when this machine has a C compiler (their nested entries evaluate σ's
+    part once per σ; tests/test_c_backend.py holds them to the numpy kernels at 1e-13), else
+    the numpy kernels themselves. The bound under test is always computed on the numpy ones."""
+    import shutil
+    import warnings
+
+    from gen.emit import write_tree_atomic
+    from gen.pipeline import generate
+
+    if shutil.which((os.environ.get("CC") or "cc").split()[0]) is None:
+        return k
+    folder = tmp_path_factory.mktemp("smax_c") / GOLDEN.name
+    write_tree_atomic(folder, generate(EXAMPLE, ("c",)).files)
+    with pytest.MonkeyPatch.context() as mp, warnings.catch_warnings():
+        mp.setenv("XDG_CACHE_HOME", str(c_build_cache))  # built (or found) there on import
+        warnings.simplefilter("ignore", RuntimeWarning)  # a failed build: the numpy kernels below
+        ck = load_kernels(folder, "c")
+    return ck if ck.compiled() else k
 
 
 @pytest.fixture(scope="module")
@@ -141,9 +167,10 @@ def test_a_certified_step_never_passes_a_zero_of_a_slope_bounded_function():
 # ---------------------------------------------------------------- the bound and Algorithm 2
 
 @pytest.mark.slow
-def test_certified_bound_is_never_exceeded_on_a_20000_point_grid(k, box):
+def test_certified_bound_is_never_exceeded_on_a_20000_point_grid(k, dense_kernels, box):
     """10³ random σ of the example's box: |∂Ψ_i/∂λ| on 20 000 uniform λ never exceeds the bound
-    of the piece that λ lies in (for the λ on a piece edge, of either piece)."""
+    of the piece that λ lies in (for the λ on a piece edge, of either piece). The bound comes
+    from the numpy kernels; the grid is evaluated on ``dense_kernels`` (compiled when built)."""
     rng = np.random.default_rng(13)
     sigma = rng.uniform(*box, (1000, box[0].size))
     bounds = certified_slope_bound(k, sigma)                       # (1000, PIECES)
@@ -153,7 +180,7 @@ def test_certified_bound_is_never_exceeded_on_a_20000_point_grid(k, box):
     worst = 0.0
     for start in range(0, 1000, 25):
         block = sigma[start:start + 25]
-        d = np.abs(k.dpsi_dlam(lam[None, :, None], block[:, None, :])).max(axis=-1)   # (25, 20000)
+        d = np.abs(dense_kernels.dpsi_dlam(lam[None, :, None], block[:, None, :])).max(axis=-1)   # (25, 20000)
         b = np.maximum(bounds[start:start + 25][:, left], bounds[start:start + 25][:, right])
         ok = np.isfinite(d)
         assert np.all(d[ok] <= b[ok])
@@ -165,12 +192,13 @@ def test_certified_bound_is_never_exceeded_on_a_20000_point_grid(k, box):
 
 
 @pytest.mark.slow
-def test_algorithm_2_with_the_certified_bound_never_accepts_a_violation(k, box):
+def test_algorithm_2_with_the_certified_bound_never_accepts_a_violation(k, dense_kernels, box):
+    """Algorithm 2 on the numpy kernels against the dense maximum of Ψ on ``dense_kernels``."""
     rng = np.random.default_rng(14)
     sigma = rng.uniform(*box, (600, box[0].size))
     check = adaptive_check(k, sigma, smax="certified")
     assert check.feasible.sum() >= 5 and check.gave_up == 0
-    dense = dense_max(k, sigma, points=20_000)
+    dense = dense_max(dense_kernels, sigma, points=20_000)
     assert np.all(dense[check.feasible] <= 0.0)
     # and it rejects what the dense grid rejects (up to samples within the margin ε_p)
     assert not np.any(check.feasible & (dense > 0))
