@@ -307,8 +307,14 @@ def test_concurrent_generate_into_one_folder(chained):
 
 # -- empty batches ------------------------------------------------------------------------------
 
-def test_kernels_take_an_empty_batch(generated_tree):
-    k = load_kernels(generated_tree / "sphere_on_sphere")
+@pytest.mark.slow  # derives an example (seconds)
+def test_kernels_take_an_empty_batch(tmp_path):
+    from gen.pipeline import generate
+
+    # one fresh generation of the one example used (not the session's every example: under
+    # pytest-xdist this module and tests/test_golden.py run in different processes)
+    write_tree_atomic(tmp_path / "sphere_on_sphere", generate(EXAMPLES / "sphere_on_sphere.yaml", ("numpy",)).files)
+    k = load_kernels(tmp_path / "sphere_on_sphere")
     n, m = len(k.STATE), len(k.INPUTS)
     assert k.vector_fields(np.zeros((0, n))).shape == (0, n, m)
     assert k.rhs(np.zeros((0, n)), np.zeros((0, m))).shape == (0, n)
