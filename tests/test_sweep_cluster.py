@@ -187,27 +187,66 @@ def test_regrasp_on_a_scheduler(tmp_path, cluster, serial_plan, how):
     assert plan_without_timings(out) == serial_plan
 
 
+def _stderr_lines(child):
+    """Collect ``child``'s stderr lines on a thread: (lines, a queue of them with None at EOF,
+    the thread).
+
+    EOF comes only when every process holding the pipe (the command's worker processes and
+    multiprocessing's resource tracker too) has closed it, so the test waits on the command's
+    own exit, not on EOF."""
+    import queue
+    import threading
+
+    lines, q = [], queue.Queue()
+
+    def read():
+        for line in child.stderr:
+            lines.append(line)
+            q.put(line)
+        q.put(None)
+    thread = threading.Thread(target=read, daemon=True)
+    thread.start()
+    return lines, q, thread
+
+
 def test_ctrl_c_mid_sweep_leaves_no_output_and_no_process(tmp_path):
+    import queue
+
     out, plot = tmp_path / "plan.json", tmp_path / "toss.png"
     mark, env = marked_env()
     child = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "regrasp", str(EXAMPLE), "--samples", "20000",
                               "--chunk-size", "250", "--workers", "2", "--out", str(out), "--plot", str(plot)],
-                             cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             cwd=ROOT, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.PIPE, text=True,
                              start_new_session=True)  # its own process group, as a terminal's job
+    lines, q, reader = _stderr_lines(child)
     try:
-        for line in child.stderr:  # wait until the sweep runs on the cluster
+        # the event: the first progress line, printed when a chunk has come back from the
+        # cluster's workers (bounded only so that a hang fails with what the command said)
+        deadline = time.monotonic() + 900
+        while True:
+            try:
+                line = q.get(timeout=max(0.0, deadline - time.monotonic()))
+            except queue.Empty:
+                pytest.fail("no sweep progress line within 900 s; stderr so far:\n" + "".join(lines))
+            assert line is not None, f"the command ended before its sweep ran (exit {child.wait()}):\n" + "".join(lines)
             if line.startswith("sweep: ") and "/20000 samples" in line:
                 break
         os.killpg(child.pid, signal.SIGINT)  # Ctrl-C reaches the whole group, workers included
-        _, err = child.communicate(timeout=120)
+        code = child.wait(timeout=300)  # the command's own exit (its workers are checked below)
     finally:
         if child.poll() is None:
             os.killpg(child.pid, signal.SIGKILL)
             child.wait()
-    assert child.returncode == 130, err
-    assert "interrupted" in err
+    err = "".join(lines)
+    assert code == 130, err
+    leftover = processes_with(mark)  # waits up to 20 s for the workers to go
+    assert leftover == [], f"left running after Ctrl-C: {leftover}"
+    reader.join(timeout=60)  # no process holds the pipe any more: EOF follows
+    assert not reader.is_alive(), "stderr still open after every process of the command ended"
+    err = "".join(lines)
+    assert "interrupted" in err, err
     assert list(tmp_path.iterdir()) == []  # no plan, no plot, no temporary file
-    assert processes_with(mark) == []
 
 
 # ---------------------------------------------------------------- the throw kind's trials
