@@ -144,10 +144,16 @@ def test_a_gait_that_loses_force_closure_on_the_way_is_refused(k):
         plan_gait(k, [0, 0, 1], np.radians(6), x0=x0, directions=cap(np.radians(45)), segments=2)
 
 
-def test_force_closure_bounds_hold_at_every_state_of_a_plan(k):
+@pytest.fixture(scope="module")
+def plan_6(k):
+    """A 6° gait about (−1, 1, 1): planned once, read by the two tests below."""
+    return plan_gait(k, [-1, 1, 1], np.radians(6))
+
+
+def test_force_closure_bounds_hold_at_every_state_of_a_plan(k, plan_6):
     """The planner's per-step margin is a lower bound of the exact margin at each step's end
     (recomputed here), and not a vacuous one."""
-    plan = plan_gait(k, [-1, 1, 1], np.radians(6))
+    plan = plan_6
     exact = [grasp_margin(k, x, step.stratum) for step, x in zip(plan.steps, plan.states[1:])]
     bounds = plan.margins[:len(plan.steps)]
     assert all(b <= e + 1e-12 for b, e in zip(bounds, exact))
@@ -155,13 +161,13 @@ def test_force_closure_bounds_hold_at_every_state_of_a_plan(k):
     assert plan.closure_samples > 4 * plan.closure_hulls  # most states are bounded, not hulled
 
 
-def test_lifted_fingers_clear_the_object_on_the_offset_surface(k):
+def test_lifted_fingers_clear_the_object_on_the_offset_surface(k, plan_6):
     """Every sampled state of every slide: the fingertip sphere's centre, placed along the
     object's normal at gap h from the facing point, is at least LIFT from the object's surface
     offset by the tip radius — the distance minimised over the chart by scipy, not read from h."""
     from scipy.optimize import minimize
 
-    plan = plan_gait(k, [-1, 1, 1], np.radians(6))
+    plan = plan_6
     assert plan.clearance == pytest.approx(LIFT, abs=1e-12)
     worst, slides = np.inf, 0
     for step, before, after in zip(plan.steps, plan.states[:-1], plan.states[1:]):
