@@ -9,7 +9,9 @@ in-process generation instead of adding to it.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -42,6 +44,27 @@ def run_cli(*args, cwd=None, env=None, timeout=300) -> subprocess.CompletedProce
     """``python <checkout>/cli.py ARGS`` in a subprocess; text output captured."""
     return subprocess.run([sys.executable, str(ROOT / "cli.py"), *map(str, args)], cwd=cwd or ROOT,
                           env=env or subprocess_env(), capture_output=True, text=True, timeout=timeout)
+
+
+@contextlib.contextmanager
+def sigint_for_children():
+    """Processes started inside get SIGINT at its default disposition, as a shell gives a
+    foreground job, even when this test process inherited it ignored.
+
+    POSIX shells start background commands (``pytest ... &``, nohup, some CI runners) with
+    SIGINT ignored; an ignored signal stays ignored across fork and exec (a handled one is
+    reset to the default), and Python then installs no KeyboardInterrupt handler. A Ctrl-C
+    test's child would never be interrupted: it runs to its end (a 20 000-sample sweep: many
+    minutes) and the test fails on its timeout or on exit code 0. Here Python's own handler
+    is installed around the child's start, so the child begins at the default disposition."""
+    ignored = signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+    if ignored:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        if ignored:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def pytest_addoption(parser):

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import EXAMPLES, GOLDEN_ROOT, ROOT, run_cli, subprocess_env
+from conftest import EXAMPLES, GOLDEN_ROOT, ROOT, run_cli, sigint_for_children, subprocess_env
 
 CHAINED = EXAMPLES / "chained_form.yaml"
 REGRASP = EXAMPLES / "planar3r_regrasp.yaml"
@@ -189,9 +189,10 @@ def test_ctrl_c_exits_130_with_one_line_and_keeps_earlier_outputs(kernels, tmp_p
     shutil.copytree(kernels, out)
     before = tree(out)
     # the ellipsoid takes far longer than 1.5 s to derive; chained_form's folder exists already
-    process = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "generate", str(EXAMPLES / "ellipsoid_on_plane.yaml"),
-                                str(CHAINED), "-o", str(out), "-q"], cwd=tmp_path, env=subprocess_env(),
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    with sigint_for_children():  # Ctrl-C must reach it even when pytest runs in the background
+        process = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "generate", str(EXAMPLES / "ellipsoid_on_plane.yaml"),
+                                    str(CHAINED), "-o", str(out), "-q"], cwd=tmp_path, env=subprocess_env(),
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(1.5)
     assert process.poll() is None, "the generation ended before it could be interrupted"
     process.send_signal(signal.SIGINT)

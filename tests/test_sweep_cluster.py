@@ -25,7 +25,7 @@ import numpy as np
 import psutil
 import pytest
 
-from conftest import ROOT, run_cli, subprocess_env
+from conftest import ROOT, run_cli, sigint_for_children, subprocess_env
 from gen.planners.skip import SkipChunk, check_chunk, feasibility_search
 from gen.runtime import load_kernels
 from gen.spec import load_spec
@@ -187,66 +187,28 @@ def test_regrasp_on_a_scheduler(tmp_path, cluster, serial_plan, how):
     assert plan_without_timings(out) == serial_plan
 
 
-def _stderr_lines(child):
-    """Collect ``child``'s stderr lines on a thread: (lines, a queue of them with None at EOF,
-    the thread).
-
-    EOF comes only when every process holding the pipe (the command's worker processes and
-    multiprocessing's resource tracker too) has closed it, so the test waits on the command's
-    own exit, not on EOF."""
-    import queue
-    import threading
-
-    lines, q = [], queue.Queue()
-
-    def read():
-        for line in child.stderr:
-            lines.append(line)
-            q.put(line)
-        q.put(None)
-    thread = threading.Thread(target=read, daemon=True)
-    thread.start()
-    return lines, q, thread
-
-
 def test_ctrl_c_mid_sweep_leaves_no_output_and_no_process(tmp_path):
-    import queue
-
     out, plot = tmp_path / "plan.json", tmp_path / "toss.png"
     mark, env = marked_env()
-    child = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "regrasp", str(EXAMPLE), "--samples", "20000",
-                              "--chunk-size", "250", "--workers", "2", "--out", str(out), "--plot", str(plot)],
-                             cwd=ROOT, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                             stderr=subprocess.PIPE, text=True,
-                             start_new_session=True)  # its own process group, as a terminal's job
-    lines, q, reader = _stderr_lines(child)
+    with sigint_for_children():  # Ctrl-C must reach it even when pytest runs in the background
+        child = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "regrasp", str(EXAMPLE), "--samples", "20000",
+                                  "--chunk-size", "250", "--workers", "2", "--out", str(out), "--plot", str(plot)],
+                                 cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                 start_new_session=True)  # its own process group, as a terminal's job
     try:
-        # the event: the first progress line, printed when a chunk has come back from the
-        # cluster's workers (bounded only so that a hang fails with what the command said)
-        deadline = time.monotonic() + 900
-        while True:
-            try:
-                line = q.get(timeout=max(0.0, deadline - time.monotonic()))
-            except queue.Empty:
-                pytest.fail("no sweep progress line within 900 s; stderr so far:\n" + "".join(lines))
-            assert line is not None, f"the command ended before its sweep ran (exit {child.wait()}):\n" + "".join(lines)
+        for line in child.stderr:  # wait until the sweep runs on the cluster
             if line.startswith("sweep: ") and "/20000 samples" in line:
                 break
         os.killpg(child.pid, signal.SIGINT)  # Ctrl-C reaches the whole group, workers included
-        code = child.wait(timeout=300)  # the command's own exit (its workers are checked below)
+        _, err = child.communicate(timeout=120)
     finally:
         if child.poll() is None:
             os.killpg(child.pid, signal.SIGKILL)
             child.wait()
-    err = "".join(lines)
-    assert code == 130, err
-    leftover = processes_with(mark)  # waits up to 20 s for the workers to go
-    assert leftover == [], f"left running after Ctrl-C: {leftover}"
-    reader.join(timeout=60)  # no process holds the pipe any more: EOF follows
-    assert not reader.is_alive(), "stderr still open after every process of the command ended"
-    err = "".join(lines)
-    assert "interrupted" in err, err
+    assert child.returncode == 130, err
+    assert "interrupted" in err
     assert list(tmp_path.iterdir()) == []  # no plan, no plot, no temporary file
+    assert processes_with(mark) == []
 
 
 # ---------------------------------------------------------------- the throw kind's trials
@@ -377,10 +339,11 @@ def test_throw_with_no_scheduler_fails_clearly(tmp_path):
 def test_ctrl_c_mid_trials_leaves_no_output_and_no_process(tmp_path):
     out, plot = tmp_path / "throw.json", tmp_path / "throw.png"
     mark, env = marked_env()
-    child = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "throw", str(THROW), "--trials", "40000",
-                              "--chunk-size", "250", "--workers", "2", "--out", str(out), "--plot", str(plot)],
-                             cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                             start_new_session=True)  # its own process group, as a terminal's job
+    with sigint_for_children():  # Ctrl-C must reach it even when pytest runs in the background
+        child = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "throw", str(THROW), "--trials", "40000",
+                                  "--chunk-size", "250", "--workers", "2", "--out", str(out), "--plot", str(plot)],
+                                 cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                 start_new_session=True)  # its own process group, as a terminal's job
     try:
         for line in child.stderr:  # wait until the trials run on the cluster
             if line.startswith("sweep: ") and "/40000 trials" in line:
