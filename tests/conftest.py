@@ -9,7 +9,9 @@ in-process generation instead of adding to it.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -42,6 +44,27 @@ def run_cli(*args, cwd=None, env=None, timeout=300) -> subprocess.CompletedProce
     """``python <checkout>/cli.py ARGS`` in a subprocess; text output captured."""
     return subprocess.run([sys.executable, str(ROOT / "cli.py"), *map(str, args)], cwd=cwd or ROOT,
                           env=env or subprocess_env(), capture_output=True, text=True, timeout=timeout)
+
+
+@contextlib.contextmanager
+def sigint_for_children():
+    """Processes started inside get SIGINT at its default disposition, as a shell gives a
+    foreground job, even when this test process inherited it ignored.
+
+    POSIX shells start background commands (``pytest ... &``, nohup, some CI runners) with
+    SIGINT ignored; an ignored signal stays ignored across fork and exec (a handled one is
+    reset to the default), and Python then installs no KeyboardInterrupt handler. A Ctrl-C
+    test's child would never be interrupted: it runs to its end (a 20 000-sample sweep: many
+    minutes) and the test fails on its timeout or on exit code 0. Here Python's own handler
+    is installed around the child's start, so the child begins at the default disposition."""
+    ignored = signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+    if ignored:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        if ignored:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def pytest_addoption(parser):
@@ -102,6 +125,21 @@ def committed_check(tmp_path_factory, update_goldens):
         run.start()
     yield run
     run.stop()
+
+
+@pytest.fixture(scope="session")
+def c_build_cache(tmp_path_factory) -> Path:
+    """A ``$XDG_CACHE_HOME`` for the compiled C kernels, shared by the whole run: a library
+    (named by the hash of its source, flags, compiler and CPU) is built once, not once per
+    test module, and never in the user's cache. Under pytest-xdist the workers share it
+    (their temporary folders are siblings); two workers building the same library at once is
+    safe, each compiles into a temporary file and renames it into place."""
+    base = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        base = base.parent  # the run's folder above the workers' popen-gwN folders
+    folder = base / "c-build-cache"
+    folder.mkdir(exist_ok=True)
+    return folder
 
 
 @dataclass(frozen=True)

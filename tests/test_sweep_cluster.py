@@ -25,7 +25,7 @@ import numpy as np
 import psutil
 import pytest
 
-from conftest import ROOT, run_cli, subprocess_env
+from conftest import ROOT, run_cli, sigint_for_children, subprocess_env
 from gen.planners.skip import SkipChunk, check_chunk, feasibility_search
 from gen.runtime import load_kernels
 from gen.spec import load_spec
@@ -190,10 +190,11 @@ def test_regrasp_on_a_scheduler(tmp_path, cluster, serial_plan, how):
 def test_ctrl_c_mid_sweep_leaves_no_output_and_no_process(tmp_path):
     out, plot = tmp_path / "plan.json", tmp_path / "toss.png"
     mark, env = marked_env()
-    child = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "regrasp", str(EXAMPLE), "--samples", "20000",
-                              "--chunk-size", "250", "--workers", "2", "--out", str(out), "--plot", str(plot)],
-                             cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                             start_new_session=True)  # its own process group, as a terminal's job
+    with sigint_for_children():  # Ctrl-C must reach it even when pytest runs in the background
+        child = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "regrasp", str(EXAMPLE), "--samples", "20000",
+                                  "--chunk-size", "250", "--workers", "2", "--out", str(out), "--plot", str(plot)],
+                                 cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                 start_new_session=True)  # its own process group, as a terminal's job
     try:
         for line in child.stderr:  # wait until the sweep runs on the cluster
             if line.startswith("sweep: ") and "/20000 samples" in line:
@@ -338,10 +339,11 @@ def test_throw_with_no_scheduler_fails_clearly(tmp_path):
 def test_ctrl_c_mid_trials_leaves_no_output_and_no_process(tmp_path):
     out, plot = tmp_path / "throw.json", tmp_path / "throw.png"
     mark, env = marked_env()
-    child = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "throw", str(THROW), "--trials", "40000",
-                              "--chunk-size", "250", "--workers", "2", "--out", str(out), "--plot", str(plot)],
-                             cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                             start_new_session=True)  # its own process group, as a terminal's job
+    with sigint_for_children():  # Ctrl-C must reach it even when pytest runs in the background
+        child = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "throw", str(THROW), "--trials", "40000",
+                                  "--chunk-size", "250", "--workers", "2", "--out", str(out), "--plot", str(plot)],
+                                 cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                 start_new_session=True)  # its own process group, as a terminal's job
     try:
         for line in child.stderr:  # wait until the trials run on the cluster
             if line.startswith("sweep: ") and "/40000 trials" in line:
