@@ -40,6 +40,65 @@ def subprocess_env(**extra) -> dict:
     return env
 
 
+def marked_env(**extra):
+    """``(mark, env)``: a child environment with a unique marker, inherited by every process
+    the child starts, so a test can find them all (:func:`processes_with`)."""
+    import uuid
+
+    mark = uuid.uuid4().hex
+    return mark, subprocess_env(NHGEN_TEST_MARK=mark, **extra)
+
+
+def processes_with(mark, wait=20.0):
+    """Processes (other than zombies) whose environment holds ``mark``, after up to ``wait`` s."""
+    import time
+
+    import psutil
+
+    deadline = time.monotonic() + wait
+    while True:
+        found = []
+        for p in psutil.process_iter():
+            try:
+                if p.status() != psutil.STATUS_ZOMBIE and p.environ().get("NHGEN_TEST_MARK") == mark:
+                    found.append(p)
+            except (psutil.Error, OSError):
+                continue
+        if not found or time.monotonic() > deadline:
+            return found
+        time.sleep(0.3)
+
+
+@contextlib.contextmanager
+def checked_local_cluster(n_workers=2):
+    """The sweep layer's LocalCluster (n_workers processes, one thread each, as the commands
+    start it); on exit, asserts that no worker process outlives it (multiprocessing's resource
+    tracker, one per process that ever spawned, is not a worker)."""
+    import time
+
+    import psutil
+
+    from gen.sweep import local_cluster
+
+    def resource_tracker(p) -> bool:
+        try:
+            return "resource_tracker" in " ".join(p.cmdline())
+        except psutil.Error:
+            return False
+
+    before = {p.pid for p in psutil.Process().children(recursive=True)}
+    with local_cluster(n_workers) as c:
+        yield c
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline:
+        left = [p for p in psutil.Process().children(recursive=True) if p.pid not in before and p.is_running()
+                and p.status() != psutil.STATUS_ZOMBIE and not resource_tracker(p)]
+        if not left:
+            break
+        time.sleep(0.2)
+    assert not left, f"worker processes left running: {left}"
+
+
 def run_cli(*args, cwd=None, env=None, timeout=300) -> subprocess.CompletedProcess:
     """``python <checkout>/cli.py ARGS`` in a subprocess; text output captured."""
     return subprocess.run([sys.executable, str(ROOT / "cli.py"), *map(str, args)], cwd=cwd or ROOT,

@@ -21,13 +21,11 @@ import os
 import signal
 import subprocess
 import sys
-import time
-import uuid
 
 import numpy as np
 import pytest
 
-from conftest import ROOT, run_cli, subprocess_env
+from conftest import ROOT, checked_local_cluster, marked_env, processes_with, run_cli, subprocess_env
 from gen.reconstruct.study import (StudyGrid, exploration_seeds, explorations, run_study, sphere_rms,
                                    true_coefficients)
 from gen.reconstruct.study_report import csv_text
@@ -292,30 +290,10 @@ def test_a_row_is_reproduced_by_explore_and_reconstruct(k, tmp_path):
 # ---------------------------------------------------------------- on dask.distributed (slow tier)
 
 
-def _resource_tracker(p) -> bool:
-    try:
-        return "resource_tracker" in " ".join(p.cmdline())
-    except Exception:
-        return False
-
-
 @pytest.fixture(scope="module")
 def cluster():
-    import psutil
-
-    from gen.sweep import local_cluster
-
-    before = {p.pid for p in psutil.Process().children(recursive=True)}
-    with local_cluster(2) as c:  # LocalCluster(n_workers=2, threads_per_worker=1), as the command starts it
+    with checked_local_cluster(2) as c:
         yield c
-    deadline = time.monotonic() + 20
-    while time.monotonic() < deadline:
-        left = [p for p in psutil.Process().children(recursive=True) if p.pid not in before and p.is_running()
-                and p.status() != psutil.STATUS_ZOMBIE and not _resource_tracker(p)]
-        if not left:
-            break
-        time.sleep(0.2)
-    assert not left, f"worker processes left running: {left}"
 
 
 # N = 6 on one grasp's data: 49 coefficients, where two BLAS threads would round differently
@@ -362,29 +340,6 @@ def test_a_worker_killed_mid_study_changes_nothing(cluster, k, serial_study):
         control.wait_for_workers(2, timeout=60)  # the nanny restarted it, for the tests that follow
     finally:
         control.close()
-
-
-def marked_env(**extra):
-    """A child environment with a unique marker: every process it starts inherits it."""
-    mark = uuid.uuid4().hex
-    return mark, subprocess_env(NHGEN_TEST_MARK=mark, **extra)
-
-
-def processes_with(mark, wait=20.0):
-    import psutil
-
-    deadline = time.monotonic() + wait
-    while True:
-        found = []
-        for p in psutil.process_iter():
-            try:
-                if p.status() != psutil.STATUS_ZOMBIE and p.environ().get("NHGEN_TEST_MARK") == mark:
-                    found.append(p)
-            except (psutil.Error, OSError):
-                continue
-        if not found or time.monotonic() > deadline:
-            return found
-        time.sleep(0.3)
 
 
 @pytest.fixture(scope="module")

@@ -17,19 +17,16 @@ import os
 import signal
 import subprocess
 import sys
-import time
-import uuid
 
 import distributed
 import numpy as np
-import psutil
 import pytest
 
-from conftest import ROOT, run_cli, sigint_for_children, subprocess_env
+from conftest import ROOT, checked_local_cluster, marked_env, processes_with, run_cli, sigint_for_children, subprocess_env
 from gen.planners.skip import SkipChunk, check_chunk, feasibility_search
 from gen.runtime import load_kernels
 from gen.spec import load_spec
-from gen.sweep import SweepError, SweepOptions, kernel_ref, local_cluster, make_chunks, open_sweep
+from gen.sweep import SweepError, SweepOptions, kernel_ref, make_chunks, open_sweep
 
 pytestmark = pytest.mark.slow
 
@@ -40,27 +37,10 @@ LOWER, UPPER = np.asarray(BOX.lower, float), np.asarray(BOX.upper, float)
 N, CAP, SEED = 1500, 300, 11  # samples, step cap (keeps chunks short; applied alike everywhere), seed
 
 
-def _resource_tracker(p) -> bool:
-    """multiprocessing's resource tracker: one per process that ever spawned, not a worker."""
-    try:
-        return "resource_tracker" in " ".join(p.cmdline())
-    except psutil.Error:
-        return False
-
-
 @pytest.fixture(scope="module")
 def cluster():
-    before = {p.pid for p in psutil.Process().children(recursive=True)}
-    with local_cluster(2) as c:  # LocalCluster(n_workers=2, threads_per_worker=1), as the command starts it
+    with checked_local_cluster(2) as c:
         yield c
-    deadline = time.monotonic() + 20
-    while time.monotonic() < deadline:
-        left = [p for p in psutil.Process().children(recursive=True) if p.pid not in before and p.is_running()
-                and p.status() != psutil.STATUS_ZOMBIE and not _resource_tracker(p)]
-        if not left:
-            break
-        time.sleep(0.2)
-    assert not left, f"worker processes left running: {left}"
 
 
 @pytest.fixture(scope="module")
@@ -127,28 +107,6 @@ def plan_without_timings(path):
     data = json.loads(path.read_text(encoding="utf-8"))
     data.pop("timings")
     return data
-
-
-def marked_env(**extra):
-    """A child environment with a unique marker: every process it starts inherits it."""
-    mark = uuid.uuid4().hex
-    return mark, subprocess_env(NHGEN_TEST_MARK=mark, **extra)
-
-
-def processes_with(mark, wait=20.0):
-    """Processes (other than zombies) whose environment holds ``mark``, after up to ``wait`` s."""
-    deadline = time.monotonic() + wait
-    while True:
-        found = []
-        for p in psutil.process_iter():
-            try:
-                if p.status() != psutil.STATUS_ZOMBIE and p.environ().get("NHGEN_TEST_MARK") == mark:
-                    found.append(p)
-            except (psutil.Error, OSError):
-                continue
-        if not found or time.monotonic() > deadline:
-            return found
-        time.sleep(0.3)
 
 
 ARGS = ("--seed", "2", "--samples", "500", "--chunk-size", "250")
