@@ -69,6 +69,24 @@ def processes_with(mark, wait=20.0):
         time.sleep(0.3)
 
 
+def worker_killer(control):
+    """``(on_result, killed)`` for a sweep's progress callback: after the first result it
+    SIGKILLs one worker of the ``distributed.Client`` ``control`` (a busy one when there is
+    one) and records ``(worker address, results done)`` in ``killed``; later calls do nothing."""
+    killed = []
+
+    def on_result(done, *_):
+        if killed:
+            return
+        busy = [w for w, keys in control.processing().items() if keys]
+        pids = control.run(os.getpid)
+        victim = busy[0] if busy else next(iter(pids))
+        os.kill(pids[victim], signal.SIGKILL)
+        killed.append((victim, done))
+
+    return on_result, killed
+
+
 @contextlib.contextmanager
 def checked_local_cluster(n_workers=2):
     """The sweep layer's LocalCluster (n_workers processes, one thread each, as the commands

@@ -25,7 +25,8 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT, checked_local_cluster, marked_env, processes_with, run_cli, subprocess_env
+from conftest import (ROOT, checked_local_cluster, marked_env, processes_with,
+                      run_cli, subprocess_env, worker_killer)
 from gen.reconstruct.study import (StudyGrid, exploration_seeds, explorations, run_study, sphere_rms,
                                    true_coefficients)
 from gen.reconstruct.study_report import csv_text
@@ -322,17 +323,7 @@ def test_a_worker_killed_mid_study_changes_nothing(cluster, k, serial_study):
     control = distributed.Client(cluster)
     try:
         control.wait_for_workers(2, timeout=60)
-        killed = []
-
-        def on_task(done, best):
-            if killed:
-                return
-            busy = [w for w, keys in control.processing().items() if keys]
-            pids = control.run(os.getpid)
-            victim = busy[0] if busy else next(iter(pids))
-            os.kill(pids[victim], signal.SIGKILL)
-            killed.append((victim, done))
-
+        on_task, killed = worker_killer(control)
         r = run_study(k, TRUE, CLUSTER_GRID, on_task=on_task, sweep=SweepOptions(scheduler=cluster.scheduler_address))
         assert killed and killed[0][1] < CLUSTER_GRID.tasks  # killed after the first exploration, before the last
         assert killed[0][0] not in control.scheduler_info(n_workers=-1)["workers"]  # that worker is gone

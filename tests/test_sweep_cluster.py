@@ -22,7 +22,8 @@ import distributed
 import numpy as np
 import pytest
 
-from conftest import ROOT, checked_local_cluster, marked_env, processes_with, run_cli, sigint_for_children, subprocess_env
+from conftest import (ROOT, checked_local_cluster, marked_env, processes_with, run_cli,
+                      sigint_for_children, subprocess_env, worker_killer)
 from gen.planners.skip import SkipChunk, check_chunk, feasibility_search
 from gen.runtime import load_kernels
 from gen.spec import load_spec
@@ -80,17 +81,7 @@ def test_a_task_error_says_what_went_wrong(cluster):
 def test_a_worker_killed_mid_sweep_changes_nothing(cluster, kernels, serial):
     control = distributed.Client(cluster)
     try:
-        killed = []
-
-        def on_chunk(done, feasible):
-            if killed:
-                return
-            busy = [w for w, keys in control.processing().items() if keys]
-            pids = control.run(os.getpid)
-            victim = busy[0] if busy else next(iter(pids))
-            os.kill(pids[victim], signal.SIGKILL)
-            killed.append((victim, done))
-
+        on_chunk, killed = worker_killer(control)
         r = feasibility_search(kernels, LOWER, UPPER, n_samples=N, seed=SEED, max_steps=CAP, on_chunk=on_chunk,
                                sweep=SweepOptions(scheduler=cluster.scheduler_address, chunk_size=250))
         assert killed and killed[0][1] < N  # killed after the first chunk, before the last
@@ -218,17 +209,7 @@ def test_a_worker_killed_mid_trials_changes_nothing(cluster, throw_kernels, thro
     control = distributed.Client(cluster)
     try:
         control.wait_for_workers(2, timeout=60)
-        killed = []
-
-        def on_chunk(done, hits):
-            if killed:
-                return
-            busy = [w for w, keys in control.processing().items() if keys]
-            pids = control.run(os.getpid)
-            victim = busy[0] if busy else next(iter(pids))
-            os.kill(pids[victim], signal.SIGKILL)
-            killed.append((victim, done))
-
+        on_chunk, killed = worker_killer(control)
         r = timing_trials(throw_kernels, TRIALS, TRIAL_SEED, TRIAL_SIGMA, None, rigid_open, on_chunk=on_chunk,
                           sweep=SweepOptions(scheduler=cluster.scheduler_address, chunk_size=250))
         assert killed and killed[0][1] < TRIALS  # killed after the first chunk, before the last
