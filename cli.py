@@ -285,6 +285,17 @@ def _not_for_kind(spec, command) -> bool:
     return True
 
 
+def _no_matplotlib(written) -> bool:
+    """True (after saying so) when --plot cannot be drawn because matplotlib is missing;
+    ``written``: what was written before the plot (the message says it is there)."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        print(f"nhgen: --plot needs matplotlib, which is not installed; the {written} was written", file=sys.stderr)
+        return True
+    return False
+
+
 def _not_explorable(spec, command) -> bool:
     """True (after saying so) when ``spec`` is not a radial_harmonics object rolling on one
     plane finger, the only system ``nhgen explore`` and ``nhgen study`` simulate (specs of
@@ -784,10 +795,7 @@ def cmd_reconstruct(args) -> int:
     if args.plot:
         from gen.reconstruct.plot import plot_fit
 
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError:
-            print("nhgen: --plot needs matplotlib, which is not installed; the spec was written", file=sys.stderr)
+        if _no_matplotlib("spec"):
             return EXIT_FAILED
         with atomic_path(args.plot) as tmp:
             plot_fit(tmp, result, points.points, {(l, s): f for l, s, f in true["coefficients"]} if true else None)
@@ -911,10 +919,7 @@ def cmd_study(args) -> int:
         print(text)
     print(f"study written to {args.out}")
     if args.plot:
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError:
-            print("nhgen: --plot needs matplotlib, which is not installed; the study was written", file=sys.stderr)
+        if _no_matplotlib("study"):
             return EXIT_FAILED
         with atomic_path(args.plot) as tmp:
             plot_study(tmp, study, f"{spec.name}: whole-sphere RMS radius error, {grid.seeds} seeds, {grid.steps} samples, "

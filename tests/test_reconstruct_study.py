@@ -232,6 +232,24 @@ def test_options_reach_the_study():
     assert cli._study_sweep(parse(["study", str(EXAMPLE), "--serial"])) == SweepOptions(serial=True)
 
 
+@pytest.mark.slow  # a study of one exploration in a child process (~5 s)
+def test_plot_without_matplotlib_keeps_the_table_and_says_so(tmp_path):
+    """A Python where ``import matplotlib`` fails (a package in front of the real one that
+    raises ImportError): the table is written, the message names the missing package, exit 1."""
+    blocker = tmp_path / "blocked" / "matplotlib"
+    blocker.mkdir(parents=True)
+    (blocker / "__init__.py").write_text('raise ImportError("no matplotlib here")\n', encoding="utf-8")
+    env = subprocess_env()
+    env["PYTHONPATH"] = os.pathsep.join([str(blocker.parent), env["PYTHONPATH"]])
+    result = run_cli("study", EXAMPLE, "--degrees", "2", "--lambdas", "0", "--noise", "0", "--seeds", "1",
+                     "--steps", "400", "--serial", "--out", tmp_path / "s.csv", "--plot", tmp_path / "s.png", "-q",
+                     cwd=tmp_path, env=env)
+    assert result.returncode == 1, result.stderr
+    assert result.stderr == "nhgen: --plot needs matplotlib, which is not installed; the study was written\n"
+    assert (tmp_path / "s.csv").read_text(encoding="utf-8").count("\n") == 2  # header and the one fit
+    assert not (tmp_path / "s.png").exists()
+
+
 def test_refusals_write_nothing(tmp_path):
     spec = tmp_path / "object.yaml"
     spec.write_text(EXAMPLE.read_text(encoding="utf-8"), encoding="utf-8")
