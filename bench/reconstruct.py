@@ -15,7 +15,8 @@ over the sphere, fitted at N = 9 (100 coefficients), λ = 0.002, r = 1, in the s
 
 The design matrix is built once for the two bare solves (its cost is printed apart, and as
 `fit()` builds it, in chunks); `fit()` builds its own, so it is compared with design + normal
-solve; the three solutions are compared (max |Δf|). Times are best of k repetitions; ratios
+solve; the three solutions are compared (max |Δf|). "fit on BLAS threads": the same fit
+without `fit()`'s pinning to one BLAS thread (as many threads as OpenBLAS starts here). Times are best of k repetitions; ratios
 > 1 mean slower than the baseline.
 """
 
@@ -30,7 +31,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
 
-from gen.reconstruct.fit import CHUNK, fit, penalty_root, penalty_weight  # noqa: E402
+from gen.reconstruct.fit import CHUNK, _fit, fit, penalty_root, penalty_weight  # noqa: E402
 from gen.reconstruct.harmonics import design_matrix, indices, radius  # noqa: E402
 
 TRUE = {(0, 0): 1.0, (1, 0): 0.4, (2, 0): 0.1}
@@ -52,7 +53,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     sizes = (10_000, 100_000) if args.quick else (10_000, 1_000_000)
     print(f"{'k':>9s} {'design A':>9s} {'in chunks':>9s} {'normal solve':>12s} {'lstsq solve':>11s} {'fit()':>8s} "
-          f"{'lstsq/normal':>12s} {'fit()/(chunks+normal)':>21s} {'max |Δf|':>9s}   (seconds)")
+          f"{'lstsq/normal':>12s} {'fit()/(chunks+normal)':>21s} {'max |Δf|':>9s} {'fit on BLAS threads':>19s}   (seconds)")
     for k in sizes:
         rng = np.random.default_rng(k)
         u, v = rng.uniform(-np.pi, np.pi, k), np.arcsin(rng.uniform(-1, 1, k))
@@ -72,11 +73,14 @@ def main(argv=None):
             return np.linalg.solve(A.T @ A + w * w * np.diag(Dh ** 2), A.T @ rho)
 
         t_fit, F = best(lambda: fit(u, v, rho, DEGREE, LAM, R), repeats)
+        # the same fit on the process's BLAS threads (what fit() did before it pinned one)
+        t_threads, F_threads = best(lambda: _fit(u, v, rho, DEGREE, LAM, R, False), repeats)
         t_core, f_core = best(core, repeats)
         t_normal, f_normal = best(normal, repeats)
         diff = max(np.max(np.abs(F.coefficients - f_normal)), np.max(np.abs(f_core - f_normal)))
         print(f"{k:9d} {t_design:9.3f} {t_chunks:9.3f} {t_normal:12.4f} {t_core:11.3f} {t_fit:8.3f} "
-              f"{t_core / t_normal:12.1f} {t_fit / (t_chunks + t_normal):21.1f} {diff:9.1e}")
+              f"{t_core / t_normal:12.1f} {t_fit / (t_chunks + t_normal):21.1f} {diff:9.1e} {t_threads:19.3f}")
+        assert np.max(np.abs(F_threads.coefficients - F.coefficients)) < 1e-12
 
 
 if __name__ == "__main__":

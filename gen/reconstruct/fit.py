@@ -38,6 +38,7 @@ import numpy as np
 from scipy.linalg.lapack import dtpqrt
 from scipy.optimize import minimize_scalar
 
+from .blas import one_thread
 from .harmonics import design_matrix, indices
 
 DEFAULT_DEGREE, DEFAULT_LAMBDA, DEFAULT_R = 9, 0.002, 1.0
@@ -197,7 +198,17 @@ def fit(u, v, rho, degree: int = DEFAULT_DEGREE, lam=DEFAULT_LAMBDA, r: float = 
         zonal: bool = False) -> Fit:
     """Fit ``ρ(u, v)`` (orthonormal nhgen harmonics, l ≤ degree; only s = 0 if ``zonal``);
     ``lam`` a number ≥ 0 or "gcv". Everything after one chunked QR of [A | y] works on the
-    M × M triangle R (M coefficients), so k = 10⁶ points cost one pass over the data."""
+    M × M triangle R (M coefficients), so k = 10⁶ points cost one pass over the data.
+
+    The fit runs on one BLAS thread (:func:`.blas.one_thread`): its products and the QR folds
+    of 2000-row blocks are too small for OpenBLAS's threads to pay (N = 9 with GCV, 10⁶ points:
+    1.8 s on one thread against 3.3 s on two, and far worse when the other core is busy), and
+    the rounding is then the same in this process as in a dask worker's (which has one)."""
+    with one_thread():
+        return _fit(u, v, rho, degree, lam, r, zonal)
+
+
+def _fit(u, v, rho, degree, lam, r, zonal) -> Fit:
     index = fitted_indices(degree, zonal)
     u, v, rho = _check(u, v, rho, degree, len(index))
     k = u.size
