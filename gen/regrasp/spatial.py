@@ -143,8 +143,7 @@ class SpatialRegraspMotion:
     ``catch_vel`` at ``t_g``, ``mass``, ``length``, ``radius``, ``width``, ``I_t``/``I_a``
     (transverse and axial inertia about the centre), ``hold``, ``shift``; ``chain``: the
     skeleton's points as functions of ``arm.q``; ``dynamics``: the arm's
-    :class:`gen.dynamics.newton_euler.NewtonEulerArm` (from its DH rows) or None (the torques
-    then come from the arm's expanded M, C, G)."""
+    :class:`gen.dynamics.newton_euler.NewtonEulerArm` (from its DH rows)."""
 
     arm: object
     task: SpatialRegraspTask
@@ -177,7 +176,7 @@ class SpatialRegraspMotion:
         return tuple(s.name for s in self.sigma)
 
 
-def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, rows=None, release_degree: int = 5,
+def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, rows, release_degree: int = 5,
                            intercept_degree: int = 4, gravity: float = 9.81) -> SpatialRegraspMotion:
     """The regrasp motion of a 6-axis arm with a spherical wrist (``arm``:
     :class:`gen.dynamics.ArmDynamics` from :func:`gen.dynamics.dh_arm` or
@@ -366,8 +365,8 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, rows=None, r
         qs = [D.vector(f"{prefix}q{'d' * order}_", [_poly(c, lam, order) / T ** order for c in coeffs])
               for order in range(4)]
         phases.append(PhaseMotion(name, start, T, *qs))
-    # the phases' hand accelerations serve the payload's Jacobian form only (the recursion has its own)
-    phase_hands = tuple(hand(f"h{ph.name[0]}_", ph.q, ph.qd, ph.qdd, skeleton=True, accelerations=rows is None)
+    # no hand accelerations per phase: the torques' recursion computes its own
+    phase_hands = tuple(hand(f"h{ph.name[0]}_", ph.q, ph.qd, ph.qdd, skeleton=True, accelerations=False)
                         for ph in phases)
 
     return SpatialRegraspMotion(
@@ -380,7 +379,7 @@ def spatial_regrasp_motion(arm, task: SpatialRegraspTask, chain, *, rows=None, r
              "mass": m_o, "length": L_o, "radius": r_o, "width": w_o, "I_t": I_t, "I_a": I_a,
              "hold": hold, "shift": shift, "shape": obj.shape},
         chain=tuple(chain), g=g, t_r=t_r, t_f=t_f, t_s=t_s,
-        dynamics=None if rows is None else dh_newton_euler_arm(rows, arm),
+        dynamics=dh_newton_euler_arm(rows, arm),
         options={"release_degree": release_degree, "intercept_degree": intercept_degree, "object": obj.shape,
                  "arm": "spatial", "limits": lim},
     )

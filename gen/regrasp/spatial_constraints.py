@@ -8,8 +8,7 @@ Every component is dimensionless and ≤ 0 when satisfied:
   the torque, joint and speed limits (:func:`gen.regrasp.constraints.limit_constraints`) with
   the inverse dynamics ``M q̈ + C q̇ + G + Γ`` of the arm plus, while the bar is held (release
   and stop), its wrench — by the recursive Newton–Euler algorithm with the bar a body of link 6
-  (:func:`phase_torques`, :mod:`gen.dynamics.newton_euler`) when the motion has the arm's DH
-  rows, else the expanded M, C, G and :func:`payload_torque`; ``bar_end{1,2}_floor``:
+  (:func:`phase_torques`, :mod:`gen.dynamics.newton_euler`); ``bar_end{1,2}_floor``:
   ``(floor + r_o − z_end)/(L_o + 2 r_o)``; ``hand_floor``: the wrist centre above the floor.
 - the interception (the bar in flight): ``clear_seg<j>_pt<k>``:
   ``((R + h/2)² − d²)/(L_o + 2 r_o)²`` with ``d`` the distance of the bar's sample point k to
@@ -55,37 +54,6 @@ def object_scale(motion):
     return motion.bar["length"] + 2 * motion.bar["radius"]
 
 
-def arm_inverse_dynamics(arm, q, qd, qdd) -> sympy.Matrix:
-    """``M q̈ + C q̇ + G + Γ`` (6, 1) at the given symbols."""
-    tau = arm.M * sympy.Matrix(qdd) + arm.C * sympy.Matrix(arm.qd) + arm.G + arm.friction
-    mapping = dict(zip(arm.q, q))
-    mapping.update(zip(arm.qd, qd))
-    return tau.xreplace(mapping)
-
-
-def payload_torque(motion: SpatialRegraspMotion, hand, offset) -> list:
-    """The joint torques (6) that hold the bar rigidly at ``c = w + offset·a`` (its axis
-    along ``a``) during the hand's motion ``hand`` (:class:`gen.regrasp.spatial.HandState`):
-    ``τ = J_vᵀ F + J_ωᵀ (N + (c − w) × F)`` with ``F = m (c̈ + g e_z)``, ``N = I α + ω × I ω``,
-    ``I = I_t 1 + (I_a − I_t) a aᵀ`` (world frame), ``J_v``, ``J_ω`` the arm's Jacobian at the
-    wrist centre (= the tool origin)."""
-    bar, arm = motion.bar, motion.arm
-    m, I_t, I_a, g = bar["mass"], bar["I_t"], bar["I_a"], motion.g
-    a, om, al = hand.a, hand.omega, hand.alpha
-    r = tuple(offset * ai for ai in a)
-    acc = hand.point_acceleration(r)
-    F = (m * acc[0], m * acc[1], m * (acc[2] + g))
-    aw, aa = _dot(a, om), _dot(a, al)
-    oxa = _cross(om, a)
-    N = tuple(I_t * al[i] + (I_a - I_t) * (a[i] * aa + aw * oxa[i]) for i in range(3))
-    rxF = _cross(r, F)
-    Mw = tuple(N[i] + rxF[i] for i in range(3))
-    sub = dict(zip(arm.q, hand.q))
-    J = arm.jacobian
-    return [sympy.Add(*[J[i, j].xreplace(sub) * F[i] for i in range(3)])
-            + sympy.Add(*[J[3 + i, j].xreplace(sub) * Mw[i] for i in range(3)]) for j in range(arm.n)]
-
-
 def held_bar(motion: SpatialRegraspMotion, offset):
     """The bar held at ``offset`` along the approach axis as a body of the last link: mass
     ``m_o``, centre ``(0, 0, offset)`` in the tool frame (frame 6, whose z is the approach
@@ -96,23 +64,15 @@ def held_bar(motion: SpatialRegraspMotion, offset):
 
 def phase_torques(motion: SpatialRegraspMotion, define=None):
     """``[τ_release, τ_intercept, τ_stop]`` (6-lists): the bar held at ``hold`` while released,
-    free while intercepted, held at ``hold + shift`` while stopping. With the arm's DH rows
-    (``motion.dynamics``) by the recursive Newton–Euler algorithm, the bar a body of link 6,
-    its intermediates passed to ``define(name, expr)`` (prefixes ``ner_``, ``nei_``, ``nes_``);
-    else ``M q̈ + C q̇ + G + Γ`` plus :func:`payload_torque`."""
-    arm, bar = motion.arm, motion.bar
+    free while intercepted, held at ``hold + shift`` while stopping; by the recursive
+    Newton–Euler algorithm on the arm's DH rows (``motion.dynamics``), the bar a body of link 6,
+    its intermediates passed to ``define(name, expr)`` (prefixes ``ner_``, ``nei_``, ``nes_``)."""
+    bar = motion.bar
     out = []
-    for phase, hand, offset in zip(motion.phases, motion.phase_hands,
-                                   (bar["hold"], None, bar["hold"] + bar["shift"])):
-        if motion.dynamics is not None:
-            payload = () if offset is None else (held_bar(motion, offset),)
-            out.append(inverse_dynamics(motion.dynamics, phase.q, phase.qd, phase.qdd, define=define,
-                                        prefix=f"ne{phase.name[0]}_", payload=payload))
-            continue
-        tau = list(arm_inverse_dynamics(arm, phase.q, phase.qd, phase.qdd))
-        if offset is not None:
-            tau = [t + p for t, p in zip(tau, payload_torque(motion, hand, offset))]
-        out.append(tau)
+    for phase, offset in zip(motion.phases, (bar["hold"], None, bar["hold"] + bar["shift"])):
+        payload = () if offset is None else (held_bar(motion, offset),)
+        out.append(inverse_dynamics(motion.dynamics, phase.q, phase.qd, phase.qdd, define=define,
+                                    prefix=f"ne{phase.name[0]}_", payload=payload))
     return out
 
 
